@@ -153,14 +153,33 @@ impl Ekf {
     where
         P: ProcessJacobian<N, W, U>,
     {
+        let d = model.discrete(&state.mean, u, dt)?;
+        Ok((self.predict_step(state, model, u, dt, &d)?, d))
+    }
+
+    /// Prediction with an already discretised step `(Φ, Q_d)` (e.g. cached while `F` is
+    /// constant): mean by [`ProcessJacobian::propagate_with`], covariance by the model's
+    /// [`ProcessJacobian::propagate_covariance`] hook. The model is not discretised again.
+    pub fn predict_step<P, const N: usize, const W: usize, const U: usize>(
+        &self,
+        state: &Gaussian<N>,
+        model: &P,
+        u: &SVector<f64, U>,
+        dt: f64,
+        step: &DiscreteModel<N>,
+    ) -> Result<Gaussian<N>>
+    where
+        P: ProcessJacobian<N, W, U>,
+    {
         check_finite(state.mean.as_slice(), "prior mean")?;
         check_finite(u.as_slice(), "control")?;
-        let d = model.discrete(&state.mean, u, dt)?;
-        let mean = model.propagate(&state.mean, u, dt);
+        check_finite(step.phi.as_slice(), "Φ")?;
+        check_finite(step.qd.as_slice(), "Q_d")?;
+        let mean = model.propagate_with(&state.mean, u, dt, step);
         check_finite(mean.as_slice(), "propagated mean")?;
-        let mut out = predict_discrete(state, &d.phi, &d.qd, None)?;
-        out.mean = mean;
-        Ok((out, d))
+        let cov = model.propagate_covariance(&state.cov, step);
+        check_finite(cov.as_slice(), "predicted covariance")?;
+        Ok(Gaussian { mean, cov })
     }
 
     /// Update with measurement `z`.
@@ -190,6 +209,27 @@ impl Ekf {
 pub trait Inject<const N: usize> {
     /// Corrects `self` with the estimated error `delta`.
     fn inject(&mut self, delta: &SVector<f64, N>);
+
+    /// Error mean left in the filter after [`Self::inject`]: zero for every state the
+    /// nominal absorbed (the default, all of them); states the nominal does not carry
+    /// (e.g. augmented constants such as a reference-attitude error) keep their estimate.
+    fn retained(&self, delta: &SVector<f64, N>) -> SVector<f64, N> {
+        let _ = delta;
+        SVector::zeros()
+    }
+}
+
+/// A measurement of an error-state filter, evaluated on the nominal state `T`: the
+/// residual `z ⊖ ẑ(nominal)` written in the error's sign convention (`residual ≈ H δx + v`),
+/// `H` (M×N) and `R` (M×M). Zero velocity, position fixes or a reference attitude are
+/// such models; [`ErrorState::update_with`] applies one.
+pub trait ErrorMeasurement<T, const N: usize, const M: usize> {
+    /// Residual at the nominal state (measurement units).
+    fn residual(&self, nominal: &T) -> SVector<f64, M>;
+    /// `H = ∂residual/∂δx` at the nominal state.
+    fn jacobian(&self, nominal: &T) -> SMatrix<f64, M, N>;
+    /// Measurement noise `R` (measurement units²).
+    fn noise(&self, nominal: &T) -> SMatrix<f64, M, M>;
 }
 
 /// Error-state ("feedback", indirect) filter: a nominal state `T` plus a Gaussian error
@@ -247,6 +287,43 @@ impl<T: Inject<N> + Clone, const N: usize> ErrorState<T, N> {
         })
     }
 
+    /// Propagates the error with the model's hooks over an already discretised `step`
+    /// (mean `Φ δx` via [`ProcessJacobian::propagate_with`], covariance via
+    /// [`ProcessJacobian::propagate_covariance`]) and replaces the nominal state by
+    /// `nominal` (propagated by the caller).
+    pub fn predict_model<P, const W: usize, const U: usize>(
+        &self,
+        nominal: T,
+        model: &P,
+        u: &SVector<f64, U>,
+        dt: f64,
+        step: &DiscreteModel<N>,
+    ) -> Result<Self>
+    where
+        P: ProcessJacobian<N, W, U>,
+    {
+        Ok(Self {
+            nominal,
+            error: Ekf::default().predict_step(&self.error, model, u, dt, step)?,
+        })
+    }
+
+    /// Update with an [`ErrorMeasurement`] evaluated at the nominal state (see
+    /// [`Self::update`]).
+    pub fn update_with<Z, const M: usize>(
+        &self,
+        model: &Z,
+        options: &UpdateOptions,
+    ) -> Result<(Self, UpdateReport<M>)>
+    where
+        Z: ErrorMeasurement<T, N, M>,
+    {
+        let residual = model.residual(&self.nominal);
+        let h = model.jacobian(&self.nominal);
+        let r = model.noise(&self.nominal);
+        self.update(&residual, &h, &r, options)
+    }
+
     /// Error-state update with the measurement `residual = z ⊖ ẑ(nominal)` written in the
     /// error's sign convention (`residual ≈ H δx + v`). The innovation is
     /// `residual − H δx̂`. The nominal state is not modified (see [`Self::inject`]).
@@ -268,15 +345,17 @@ impl<T: Inject<N> + Clone, const N: usize> ErrorState<T, N> {
         ))
     }
 
-    /// Injects the error mean into the nominal state and resets it to zero (covariance
-    /// unchanged, i.e. reset Jacobian `I`).
+    /// Injects the error mean into the nominal state and resets it to
+    /// [`Inject::retained`] (zero unless the nominal keeps some states in the filter);
+    /// covariance unchanged, i.e. reset Jacobian `I`.
     pub fn inject(&self) -> Self {
         let mut nominal = self.nominal.clone();
         nominal.inject(&self.error.mean);
+        let mean = nominal.retained(&self.error.mean);
         Self {
             nominal,
             error: Gaussian {
-                mean: SVector::zeros(),
+                mean,
                 cov: self.error.cov,
             },
         }

@@ -12,8 +12,14 @@
 //!   discrete `Φ, Q_d`), [`MeasurementModel`] (with overridable residual) →
 //!   [`MeasurementJacobian`]; linear special cases [`LinearDiscrete`],
 //!   [`LinearContinuous`], [`LinearMeasurement`].
-//! * Filters: [`Kf`], [`Ekf`], and the error-state helper [`ErrorState`] with the
-//!   user-implemented [`Inject`] trait.
+//! * Filters: [`Kf`], [`Ekf`], and the error-state filter [`ErrorState`] with the
+//!   user-implemented [`Inject`] (nominal correction) and [`ErrorMeasurement`] (residual,
+//!   `H`, `R` from the nominal state) traits.
+//! * Hooks on [`ProcessJacobian`]: `propagate_with` (mean from the step's `Φ`, so a
+//!   prediction discretises once) and `propagate_covariance` (dense [`dense_covariance`]
+//!   by default; structured models override it with their block kernels).
+//! * Augmentation: [`Augmented`] appends constant or random-walk states to any model,
+//!   [`AugmentedNominal`] keeps their estimates in the filter.
 //! * Discretisation: [`van_loan`] (exact) and [`series`] (first/second order).
 //! * Consistency: [`nees`], [`nis`], [`nees_band`], [`chi2_quantile`], [`chi2_cdf`].
 //! * Smoothing: [`RtsSmoother`]. Testing aid: [`numeric_jacobian`].
@@ -23,6 +29,7 @@
 //! compile errors.
 #![warn(missing_docs)]
 
+mod augment;
 mod chi2;
 mod consistency;
 mod discretize;
@@ -34,15 +41,16 @@ mod model;
 mod smoother;
 mod update;
 
+pub use augment::{Augmented, AugmentedNominal};
 pub use chi2::{chi2_cdf, chi2_quantile, ln_gamma, regularized_gamma};
 pub use consistency::{nees, nees_band, nis};
 pub use discretize::{discretize, series, series_taylor, van_loan, DiscreteModel, Discretization};
 pub use error::{FilterError, Result};
-pub use filters::{Ekf, ErrorState, Inject, Kf};
+pub use filters::{Ekf, ErrorMeasurement, ErrorState, Inject, Kf};
 pub use gaussian::{symmetrize, Gaussian};
 pub use jacobian::numeric_jacobian;
 pub use model::{
-    LinearContinuous, LinearDiscrete, LinearMeasurement, Linearization, MeasurementJacobian,
+    dense_covariance, LinearContinuous, LinearDiscrete, LinearMeasurement, Linearization, MeasurementJacobian,
     MeasurementModel, ProcessJacobian, ProcessModel,
 };
 pub use smoother::{rts_smooth, RtsSmoother, RtsStep};

@@ -7,6 +7,7 @@ use nalgebra::{SMatrix, SVector};
 
 use crate::discretize::{discretize, DiscreteModel, Discretization};
 use crate::error::Result;
+use crate::gaussian::symmetrize;
 
 /// Nonlinear mean propagation `x_{k+1} = f(x_k, u_k, dt)`.
 pub trait ProcessModel<const N: usize, const U: usize = 0> {
@@ -60,6 +61,39 @@ pub trait ProcessJacobian<const N: usize, const W: usize, const U: usize = 0>:
             Linearization::Discrete(d) => Ok(d),
         }
     }
+
+    /// Mean propagation given the step's `(Φ, Q_d)`, so that a prediction discretises
+    /// once. Default: [`ProcessModel::propagate`] (nonlinear models ignore `step`);
+    /// linear and error-state models override it with `Φ x` (plus their control term).
+    fn propagate_with(
+        &self,
+        x: &SVector<f64, N>,
+        u: &SVector<f64, U>,
+        dt: f64,
+        step: &DiscreteModel<N>,
+    ) -> SVector<f64, N> {
+        let _ = step;
+        self.propagate(x, u, dt)
+    }
+
+    /// Covariance propagation hook `P⁻ = Φ P Φᵀ + Q_d` (symmetrised). Default: dense
+    /// products; a model with structure in `Φ` (e.g. zero blocks) overrides it with a
+    /// kernel that skips them. The result must equal the dense one up to rounding.
+    fn propagate_covariance(
+        &self,
+        p: &SMatrix<f64, N, N>,
+        step: &DiscreteModel<N>,
+    ) -> SMatrix<f64, N, N> {
+        dense_covariance(p, step)
+    }
+}
+
+/// Dense `Φ P Φᵀ + Q_d` (symmetrised): the default covariance hook.
+pub fn dense_covariance<const N: usize>(
+    p: &SMatrix<f64, N, N>,
+    step: &DiscreteModel<N>,
+) -> SMatrix<f64, N, N> {
+    symmetrize(&(crate::update::phi_p_phi_t(&step.phi, p) + step.qd))
 }
 
 /// Measurement prediction `ẑ = h(x)`, noise `R` and residual `z ⊖ ẑ`.
@@ -150,6 +184,15 @@ impl<const N: usize, const U: usize> ProcessJacobian<N, N, U> for LinearDiscrete
             qd: self.qd,
         })
     }
+    fn propagate_with(
+        &self,
+        x: &SVector<f64, N>,
+        u: &SVector<f64, U>,
+        _dt: f64,
+        step: &DiscreteModel<N>,
+    ) -> SVector<f64, N> {
+        step.phi * x + self.b * u
+    }
 }
 
 /// Linear time-invariant continuous process `ẋ = F x + G w` (no control), discretised
@@ -192,6 +235,15 @@ impl<const N: usize, const W: usize> ProcessJacobian<N, W> for LinearContinuous<
     }
     fn discretization(&self) -> Discretization {
         self.method
+    }
+    fn propagate_with(
+        &self,
+        x: &SVector<f64, N>,
+        _u: &SVector<f64, 0>,
+        _dt: f64,
+        step: &DiscreteModel<N>,
+    ) -> SVector<f64, N> {
+        step.phi * x
     }
 }
 

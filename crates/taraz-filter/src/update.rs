@@ -336,7 +336,7 @@ pub fn update_scalar_sparse<const N: usize>(
 
 /// `Φ P Φᵀ` with nalgebra (default build).
 #[cfg(not(feature = "faer"))]
-fn phi_p_phi_t<const N: usize>(
+pub(crate) fn phi_p_phi_t<const N: usize>(
     phi: &SMatrix<f64, N, N>,
     p: &SMatrix<f64, N, N>,
 ) -> SMatrix<f64, N, N> {
@@ -346,7 +346,7 @@ fn phi_p_phi_t<const N: usize>(
 /// `Φ P Φᵀ` with faer's matmul on zero-copy views of the column-major nalgebra storage
 /// (feature `faer`; measured ~1.8× faster than nalgebra for 15×15, docs/performance.md).
 #[cfg(feature = "faer")]
-fn phi_p_phi_t<const N: usize>(
+pub(crate) fn phi_p_phi_t<const N: usize>(
     phi: &SMatrix<f64, N, N>,
     p: &SMatrix<f64, N, N>,
 ) -> SMatrix<f64, N, N> {
