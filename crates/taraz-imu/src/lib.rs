@@ -26,5 +26,5 @@ pub mod validate;
 pub use axes::AxisMap;
 pub use error::{ImuError, Loc};
 pub use sample::{DataForm, ImuIncrement, ImuLog, ImuMeta, ImuSample};
-pub use spec::{GaussMarkov, Grade, ImuErrorSpec, SensorErrors};
+pub use spec::{units, GaussMarkov, Grade, ImuErrorSpec, SensorErrors};
 pub use validate::{StaticChecks, TimingRules};

@@ -19,7 +19,8 @@ use nalgebra::Vector3;
 
 use crate::error::ImuError;
 
-/// Unit conversions between datasheet units and SI.
+/// Unit conversions between datasheet units and SI: the workspace's one units module
+/// (re-exported as `taraz_imu::units`).
 pub mod units {
     use std::f64::consts::PI;
 
@@ -35,6 +36,12 @@ pub mod units {
     pub const MILLI_G: f64 = 1e-3 * G0;
     /// One foot in metres.
     pub const FOOT: f64 = 0.3048;
+    /// One arc-second in radians.
+    pub const ARCSEC: f64 = DEG / 3600.0;
+    /// One °/√h (angle random walk) in rad/√s.
+    pub const DEG_PER_SQRT_H: f64 = DEG / 60.0;
+    /// One m/s/√h (velocity random walk) in m/s/√s.
+    pub const MPS_PER_SQRT_H: f64 = 1.0 / 60.0;
 
     /// ARW in °/√h to a gyro white-noise density in rad/√s (= rad/s/√Hz): x·(π/180)/60.
     pub fn arw_deg_sqrt_h(x: f64) -> f64 {
