@@ -644,3 +644,21 @@ impl Iterator for SimIter {
 }
 
 impl ExactSizeIterator for SimIter {}
+
+/// A simulated reference attitude (e.g. from a test table or an optical survey) with a
+/// random constant error: `C_ref = exp(−[ν×]) C_true`, `ν ~ N(0, σ²)` per NED axis (rad),
+/// plus a fixed, unmodelled `offset` (rad, NED). Seeded like the IMU streams (its own
+/// ChaCha12 stream), so a run is reproducible from `seed`.
+pub fn reference_attitude(
+    truth: &Attitude,
+    sigma_rad: f64,
+    offset: &Vector3<f64>,
+    seed: u64,
+) -> Attitude {
+    let mut rng = stream(seed, 12);
+    let nu = Vector3::from_fn(|_, _| {
+        let z: f64 = rng.sample(StandardNormal);
+        z * sigma_rad
+    }) + offset;
+    taraz_sins::apply_attitude_error(truth, &nu)
+}

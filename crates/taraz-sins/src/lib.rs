@@ -11,6 +11,7 @@
 
 pub mod attitude;
 pub mod error_model;
+pub mod fixed_site;
 pub mod mechanisation;
 pub mod nav;
 
@@ -20,6 +21,7 @@ pub use attitude::{
     apply_attitude_error, attitude_error, euler_error_jacobian, so3_exp, so3_log, Attitude,
     AttitudeError, Euler,
 };
+pub use fixed_site::FixedSite;
 pub use mechanisation::{nav_rates, Increments, MechanisationError, NavRates, Strapdown};
 pub use nav::{stationary_sensor_outputs, NavState};
 
