@@ -1,11 +1,12 @@
 //! Aligner configuration: site, mode, sensor noise, priors and filter timing.
 
-use nalgebra::Matrix3;
+use nalgebra::{Matrix3, Vector3, Vector6};
 use taraz_earth::{Earth, Geodetic};
+use taraz_imu::units::{ARCSEC, DEG_PER_H, MICRO_G};
+use taraz_sins::error_model::ImuNoise;
 
 use crate::coarse::CoarseMethod;
 use crate::error::AlignError;
-use crate::units::{ARCSEC, DEG_PER_H, UG};
 
 /// What is known about the attitude during the alignment.
 #[derive(Debug, Clone, PartialEq)]
@@ -40,15 +41,6 @@ impl Mode {
     }
 }
 
-/// White-noise densities of the IMU (the filter's process noise).
-#[derive(Debug, Clone, Copy, PartialEq)]
-pub struct NoiseDensities {
-    /// Angle random walk, rad/√s.
-    pub arw: f64,
-    /// Velocity random walk, m/s/√s.
-    pub vrw: f64,
-}
-
 /// Prior 1σ of the estimated quantities (filters' initial covariance).
 #[derive(Debug, Clone, Copy, PartialEq)]
 pub struct Priors {
@@ -64,7 +56,7 @@ impl Default for Priors {
     /// 2 mg, 10 °/h, 1 cm/s.
     fn default() -> Self {
         Self {
-            accel_bias: 2000.0 * UG,
+            accel_bias: 2000.0 * MICRO_G,
             gyro_bias: 10.0 * DEG_PER_H,
             velocity: 0.01,
         }
@@ -77,7 +69,7 @@ pub enum BiasCovModel {
     /// Sample covariance of the bias samples divided by n (data-driven; default).
     #[default]
     SampleCovariance,
-    /// White-noise model VRW²/T, ARW²/T from [`NoiseDensities`].
+    /// White-noise model VRW²/T, ARW²/T from the configured [`ImuNoise`].
     WhiteNoise,
 }
 
@@ -100,8 +92,9 @@ pub struct AlignConfig {
     pub position: Geodetic,
     /// Known or unknown attitude.
     pub mode: Mode,
-    /// IMU white-noise densities.
-    pub noise: NoiseDensities,
+    /// IMU noise densities (white noise; bias random walks zero for the paper's constant
+    /// biases).
+    pub noise: ImuNoise,
     /// Prior uncertainties.
     pub priors: Priors,
     /// Samples per covariance propagation (P is propagated over summed intervals).
@@ -126,7 +119,8 @@ pub struct AlignConfig {
     pub unobservable_ratio: f64,
     /// Keep time histories (one row per measurement update).
     pub record_history: bool,
-    /// Motion handling for logs (see [`crate::align_log`]).
+    /// Motion handling for logs (see [`crate::align_log`]): the detector is
+    /// `taraz_imu::detect`.
     pub motion: MotionPolicy,
 }
 
@@ -134,7 +128,7 @@ impl AlignConfig {
     /// Configuration with defaults: P propagated every 100 samples, updates every 100
     /// samples (1 Hz at 100 Hz), nominal step of the proposed method every 10 samples,
     /// σ_v = 0.1 mm/s, σ_pos = 0.1 m, white attitude noise 0.01″, minimum 10 s, TRIAD.
-    pub fn new(position: Geodetic, mode: Mode, noise: NoiseDensities) -> Self {
+    pub fn new(position: Geodetic, mode: Mode, noise: ImuNoise) -> Self {
         Self {
             earth: Earth::default(),
             position,
@@ -163,8 +157,6 @@ impl AlignConfig {
             pos.lat,
             pos.lon,
             pos.height,
-            self.noise.arw,
-            self.noise.vrw,
             self.priors.accel_bias,
             self.priors.gyro_bias,
             self.priors.velocity,
@@ -183,8 +175,8 @@ impl AlignConfig {
             ));
         }
         let positive = [
-            ("noise.arw", self.noise.arw),
-            ("noise.vrw", self.noise.vrw),
+            ("noise.arw", self.noise.gyro_arw().min()),
+            ("noise.vrw", self.noise.accel_vrw().min()),
             ("priors.accel_bias", self.priors.accel_bias),
             ("priors.gyro_bias", self.priors.gyro_bias),
             ("priors.velocity", self.priors.velocity),
@@ -230,5 +222,22 @@ impl AlignConfig {
             ));
         }
         Ok(())
+    }
+
+    /// Prior 1σ of `[b_a; b_g]` (body, SI), from [`Priors`].
+    pub fn bias_prior_sigma(&self) -> Vector6<f64> {
+        let (a, g) = (self.priors.accel_bias, self.priors.gyro_bias);
+        Vector6::new(a, a, a, g, g, g)
+    }
+
+    /// Unknown-attitude mode: 1σ of the attitude error `[ε_N, ε_E, ε_D]` left by an
+    /// analytic (coarse) start, from the bias priors: level σ_a/g, heading
+    /// σ_g/(Ω cos L) (capped at π).
+    pub fn attitude_prior_sigma(&self) -> Vector3<f64> {
+        let g = self.earth.gravity(self.position.lat, self.position.height);
+        let level = self.priors.accel_bias / g;
+        let heading = (self.priors.gyro_bias / (self.earth.omega_ie * self.position.lat.cos()))
+            .min(std::f64::consts::PI);
+        Vector3::new(level, level, heading)
     }
 }

@@ -69,7 +69,7 @@ pub use models::{
 };
 pub use noise::ImuNoise;
 pub use process::{OperatingPoint, Sins15, Sins6};
-pub use static_bias::static_bias_sample;
+pub use static_bias::{static_bias_sample, StaticBiasSampler};
 
 use nalgebra::Vector3;
 

@@ -25,8 +25,33 @@ pub fn static_bias_sample(
     f_meas: &Vector3<f64>,
     w_meas: &Vector3<f64>,
 ) -> (Vector3<f64>, Vector3<f64>) {
-    let c_n_b = c_b_n.transpose();
-    let b_a = f_meas + c_n_b * earth.gravity_n(pos);
-    let b_g = w_meas - c_n_b * earth.omega_ie_n(pos.lat);
-    (b_a, b_g)
+    StaticBiasSampler::new(earth, pos, c_b_n).sample(f_meas, w_meas)
+}
+
+/// [`static_bias_sample`] with the body-frame gravity and Earth rate precomputed for a
+/// fixed site and attitude: `C_n^b g^n` and `C_n^b ω_ie^n` once, then two additions per
+/// sample (the proposed aligner's step 1 runs it on every sample).
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct StaticBiasSampler {
+    /// `C_n^b g^n`, m/s² (body).
+    pub g_b: Vector3<f64>,
+    /// `C_n^b ω_ie^n`, rad/s (body).
+    pub w_ie_b: Vector3<f64>,
+}
+
+impl StaticBiasSampler {
+    /// Terms at `pos` for the attitude `c_b_n` (body → NED).
+    pub fn new(earth: &Earth, pos: &Geodetic, c_b_n: &Matrix3<f64>) -> Self {
+        let c_n_b = c_b_n.transpose();
+        Self {
+            g_b: c_n_b * earth.gravity_n(pos),
+            w_ie_b: c_n_b * earth.omega_ie_n(pos.lat),
+        }
+    }
+
+    /// `(b_a, b_g) = (f̃ + C_n^b g^n, ω̃ − C_n^b ω_ie^n)` (eq. 23, project sign).
+    #[inline]
+    pub fn sample(&self, f_meas: &Vector3<f64>, w_meas: &Vector3<f64>) -> (Vector3<f64>, Vector3<f64>) {
+        (f_meas + self.g_b, w_meas - self.w_ie_b)
+    }
 }

@@ -1,0 +1,73 @@
+//! The one aligner interface and the one place that builds aligners by method.
+
+use nalgebra::Matrix3;
+use taraz_imu::ImuSample;
+
+use crate::coarse::CoarseAligner;
+use crate::config::AlignConfig;
+use crate::error::AlignError;
+use crate::proposed::ProposedAligner;
+use crate::result::AlignResult;
+use crate::traditional::TraditionalAligner;
+
+/// A streaming aligner: feed samples, then ask for the result. Implemented by the coarse,
+/// traditional and proposed aligners (and every later one).
+pub trait Aligner {
+    /// Which method this is.
+    fn method(&self) -> Method;
+    /// Process one sample (rates, body FRD, measured = true + bias + noise).
+    fn push(&mut self, sample: &ImuSample) -> Result<(), AlignError>;
+    /// The result over the samples pushed so far.
+    fn finish(&mut self) -> Result<AlignResult, AlignError>;
+}
+
+/// Alignment methods.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Hash)]
+pub enum Method {
+    /// Analytic coarse alignment (eq. 17-22): attitude only.
+    Coarse,
+    /// Coarse alignment followed by the 15-state error-state EKF of eq. 16.
+    Traditional,
+    /// The paper's method: analytic bias means (eq. 23-24) + 6-state EKF (eq. 25).
+    Proposed,
+}
+
+impl Method {
+    /// Every method, in output order.
+    pub const ALL: [Method; 3] = [Method::Coarse, Method::Traditional, Method::Proposed];
+
+    /// Short name used in outputs: `coarse`, `traditional` or `proposed`.
+    pub fn name(&self) -> &'static str {
+        match self {
+            Method::Coarse => "coarse",
+            Method::Traditional => "traditional",
+            Method::Proposed => "proposed",
+        }
+    }
+
+    /// The method of a name (see [`Self::name`]).
+    pub fn from_name(name: &str) -> Option<Method> {
+        Self::ALL.into_iter().find(|m| m.name() == name)
+    }
+
+    /// Whether the aligner needs a start attitude (the coarse solution of a first pass
+    /// in the unknown-attitude mode).
+    pub fn needs_start_attitude(&self) -> bool {
+        !matches!(self, Method::Coarse)
+    }
+
+    /// Builds the aligner: the one place that matches on the method. `c_b_n` is the
+    /// start attitude (the reference in the known mode, the coarse solution otherwise;
+    /// ignored by the coarse aligner).
+    pub fn build(
+        &self,
+        cfg: &AlignConfig,
+        c_b_n: &Matrix3<f64>,
+    ) -> Result<Box<dyn Aligner>, AlignError> {
+        Ok(match self {
+            Method::Coarse => Box::new(CoarseAligner::new(cfg)?),
+            Method::Traditional => Box::new(TraditionalAligner::new(cfg, c_b_n)?),
+            Method::Proposed => Box::new(ProposedAligner::new(cfg, c_b_n)?),
+        })
+    }
+}

@@ -1,0 +1,254 @@
+//! The one driver of the fine aligners: schedule, Φ/Q_d cache, history, diagnostics.
+//!
+//! A fine aligner is a [`FineModel`]: a process model on `taraz_filter`'s traits (the SINS
+//! error model of `taraz_sins`, augmented with the reference-error states), a nominal
+//! state with its injection, the measurements, and how to read biases and attitude from
+//! the filter. [`FineAligner`] drives any of them through `taraz_filter::ErrorState`:
+//!
+//! * every sample: validate, [`FineModel::sample`] (nominal mechanisation, any statistics);
+//! * every `cov_interval` samples: `ErrorState::predict_model` with the step
+//!   `(Φ, Q_d)` of the summed interval, discretised once per interval length and cached
+//!   (at rest `F` is evaluated at the first attitude estimate, so it is constant — see
+//!   `traditional.rs` for why);
+//! * every `update_interval` samples: [`FineModel::update`] (its measurements through
+//!   `ErrorState::update_with`), then `ErrorState::inject` (the nominal's `Inject`), a
+//!   history row when asked for, NIS bookkeeping;
+//! * [`Aligner::finish`]: the result with biases, covariances, observability flags and
+//!   diagnostics.
+
+use nalgebra::{Matrix3, Matrix6, SVector, Vector3, Vector6};
+use taraz_filter::{DiscreteModel, ErrorState, Inject, ProcessJacobian, UpdateOptions};
+use taraz_imu::ImuSample;
+
+use crate::aligner::{Aligner, Method};
+use crate::check::Checker;
+use crate::config::AlignConfig;
+use crate::error::AlignError;
+use crate::result::{
+    observability_flags, AlignResult, AttitudeEstimate, Diagnostics, HistoryRow,
+};
+use crate::rot::euler_from_dcm;
+
+/// Error of a `taraz_filter` step, as an alignment error.
+pub(crate) fn filter_err(e: taraz_filter::FilterError) -> AlignError {
+    AlignError::Degenerate(format!("Kalman step: {e}"))
+}
+
+/// What a fine aligner adds to the framework (see the module docs). `N` error states,
+/// `U` control inputs of the process model.
+pub trait FineModel<const N: usize, const U: usize> {
+    /// Nominal state corrected by the filter.
+    type Nominal: Inject<N> + Clone;
+    /// Linearised error dynamics (constant at rest).
+    type Process: ProcessJacobian<N, N, U>;
+
+    /// Which method this is.
+    fn method(&self) -> Method;
+    /// The process model the covariance is propagated with.
+    fn process(&self) -> &Self::Process;
+    /// One validated sample (`dt` = 0 for the first): advance the nominal state.
+    fn sample(
+        &mut self,
+        nominal: &mut Self::Nominal,
+        dt: f64,
+        gyro: &Vector3<f64>,
+        accel: &Vector3<f64>,
+    ) -> Result<(), AlignError>;
+    /// Apply the measurements; returns the posterior and the summed NIS.
+    fn update(
+        &self,
+        state: ErrorState<Self::Nominal, N>,
+        options: &UpdateOptions,
+    ) -> Result<(ErrorState<Self::Nominal, N>, f64), AlignError>;
+    /// Degrees of freedom of one update's NIS (measurement components).
+    fn nis_dof(&self) -> usize;
+    /// Bias estimate `[b_a; b_g]` (body, SI) and its covariance.
+    fn bias(&self, state: &ErrorState<Self::Nominal, N>) -> (Vector6<f64>, Matrix6<f64>);
+    /// Attitude estimate C_b^n with the covariance of ε (NED, rad²).
+    fn attitude(
+        &self,
+        state: &ErrorState<Self::Nominal, N>,
+        bias_cov: &Matrix6<f64>,
+    ) -> (Matrix3<f64>, Matrix3<f64>);
+}
+
+/// Drives a [`FineModel`] through `taraz_filter::ErrorState` (see the module docs).
+#[derive(Debug, Clone)]
+pub struct FineAligner<M: FineModel<N, U>, const N: usize, const U: usize> {
+    model: M,
+    state: ErrorState<M::Nominal, N>,
+    options: UpdateOptions,
+    mode_name: &'static str,
+    prior_sigma: Vector6<f64>,
+    ratio: f64,
+    cov_interval: usize,
+    update_interval: usize,
+    min_duration: f64,
+    cache: Option<(f64, DiscreteModel<N>)>,
+    n_cov: usize,
+    dt_cov: f64,
+    n_upd: usize,
+    checker: Checker,
+    nis_sum: f64,
+    updates: usize,
+    history: Option<Vec<HistoryRow>>,
+}
+
+impl<M: FineModel<N, U>, const N: usize, const U: usize> FineAligner<M, N, U>
+where
+    M::Nominal: std::fmt::Debug,
+{
+    /// Driver for `model`, starting from `nominal` with error covariance `p0`.
+    pub fn new(
+        cfg: &AlignConfig,
+        model: M,
+        nominal: M::Nominal,
+        p0: nalgebra::SMatrix<f64, N, N>,
+    ) -> Result<Self, AlignError> {
+        cfg.validate()?;
+        let state = ErrorState::new(nominal, p0).map_err(filter_err)?;
+        Ok(Self {
+            model,
+            state,
+            // scalar updates: diagonal R, no M×M inverse; Joseph form (the default).
+            options: UpdateOptions::default().sequential(),
+            mode_name: cfg.mode.name(),
+            prior_sigma: cfg.bias_prior_sigma(),
+            ratio: cfg.unobservable_ratio,
+            cov_interval: cfg.cov_interval,
+            update_interval: cfg.update_interval,
+            min_duration: cfg.min_duration,
+            cache: None,
+            n_cov: 0,
+            dt_cov: 0.0,
+            n_upd: 0,
+            checker: Checker::default(),
+            nis_sum: 0.0,
+            updates: 0,
+            history: cfg.record_history.then(Vec::new),
+        })
+    }
+
+    /// The model (for its method-specific read-outs).
+    pub fn model(&self) -> &M {
+        &self.model
+    }
+
+    /// The current error state (nominal + error Gaussian).
+    pub fn state(&self) -> &ErrorState<M::Nominal, N> {
+        &self.state
+    }
+
+    fn propagate(&mut self) -> Result<(), AlignError> {
+        let dt = self.dt_cov;
+        let u = SVector::<f64, U>::zeros();
+        let stale = match &self.cache {
+            Some((d, _)) => (d - dt).abs() > 1e-9 * dt.max(1e-9),
+            None => true,
+        };
+        if stale {
+            let step = self
+                .model
+                .process()
+                .discrete(&SVector::zeros(), &u, dt)
+                .map_err(filter_err)?;
+            self.cache = Some((dt, step));
+        }
+        if let Some((_, step)) = &self.cache {
+            self.state = self
+                .state
+                .predict_model(self.state.nominal.clone(), self.model.process(), &u, dt, step)
+                .map_err(filter_err)?;
+        }
+        self.n_cov = 0;
+        self.dt_cov = 0.0;
+        Ok(())
+    }
+
+    fn update(&mut self) -> Result<(), AlignError> {
+        let (posterior, nis) = self.model.update(self.state.clone(), &self.options)?;
+        self.state = posterior.inject();
+        self.nis_sum += nis;
+        self.updates += 1;
+        if self.history.is_some() {
+            let (bias, bias_cov) = self.model.bias(&self.state);
+            let (c_b_n, att_cov) = self.model.attitude(&self.state, &bias_cov);
+            let row = HistoryRow {
+                t: self.checker.duration(),
+                euler: euler_from_dcm(&c_b_n)?,
+                attitude_sigma: att_cov.diagonal().map(|v| v.max(0.0).sqrt()),
+                bias,
+                bias_sigma: bias_cov.diagonal().map(|v| v.max(0.0).sqrt()),
+            };
+            if let Some(h) = self.history.as_mut() {
+                h.push(row);
+            }
+        }
+        Ok(())
+    }
+}
+
+impl<M: FineModel<N, U>, const N: usize, const U: usize> Aligner for FineAligner<M, N, U>
+where
+    M::Nominal: std::fmt::Debug,
+{
+    fn method(&self) -> Method {
+        self.model.method()
+    }
+
+    fn push(&mut self, sample: &ImuSample) -> Result<(), AlignError> {
+        let (dt, w, f) = self.checker.check(sample)?;
+        self.model.sample(&mut self.state.nominal, dt, &w, &f)?;
+        if dt == 0.0 {
+            return Ok(());
+        }
+        self.dt_cov += dt;
+        self.n_cov += 1;
+        if self.n_cov == self.cov_interval {
+            self.propagate()?;
+        }
+        self.n_upd += 1;
+        if self.n_upd == self.update_interval {
+            self.n_upd = 0;
+            self.update()?;
+        }
+        Ok(())
+    }
+
+    fn finish(&mut self) -> Result<AlignResult, AlignError> {
+        self.checker.require(self.min_duration)?;
+        if self.updates == 0 {
+            return Err(AlignError::TooShort {
+                samples: self.checker.index,
+                duration: self.checker.duration(),
+                min_duration: self.min_duration,
+            });
+        }
+        let (b, bias_cov) = self.model.bias(&self.state);
+        let (c_b_n, cov) = self.model.attitude(&self.state, &bias_cov);
+        Ok(AlignResult {
+            method: self.model.method(),
+            mode: self.mode_name,
+            attitude: AttitudeEstimate::new(c_b_n, cov)?,
+            accel_bias: b.fixed_rows::<3>(0).into_owned(),
+            gyro_bias: b.fixed_rows::<3>(3).into_owned(),
+            bias_cov,
+            observability: observability_flags(&bias_cov, &self.prior_sigma, self.ratio),
+            history: self.history.clone(),
+            diagnostics: Diagnostics {
+                updates: self.updates,
+                nis_mean: self.nis_sum / self.updates as f64,
+                nis_dof: self.model.nis_dof(),
+                samples: self.checker.index,
+                duration: self.checker.duration(),
+                input_static: None,
+                span_start: 0.0,
+            },
+        })
+    }
+}
+
+/// Covariance block `[i.., i..]` of size 3 as a `Matrix3`.
+pub(crate) fn block3<const N: usize>(p: &nalgebra::SMatrix<f64, N, N>, i: usize) -> Matrix3<f64> {
+    p.fixed_view::<3, 3>(i, i).into_owned()
+}
