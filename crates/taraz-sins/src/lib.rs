@@ -11,8 +11,10 @@
 
 pub mod attitude;
 pub mod error_model;
+pub mod measurements;
 pub mod mechanisation;
 pub mod nav;
+pub mod nominal;
 
 use nalgebra::{Matrix3, Vector3};
 
@@ -20,8 +22,10 @@ pub use attitude::{
     apply_attitude_error, attitude_error, euler_error_jacobian, so3_exp, so3_log, Attitude,
     AttitudeError, Euler,
 };
+pub use measurements::{PositionFix, ReferenceAttitude, ZeroVelocity};
 pub use mechanisation::{nav_rates, Increments, MechanisationError, NavRates, Strapdown};
 pub use nav::{stationary_sensor_outputs, NavState};
+pub use nominal::{AttitudeNominal, SinsNominal};
 
 /// Skew-symmetric (cross-product) matrix `[v×]`: `skew(v) * u = v × u`.
 ///
