@@ -2,9 +2,13 @@
 
 use nalgebra::{DMatrix, Matrix3, SMatrix, SVector, Vector3};
 use taraz_earth::{Earth, Geodetic};
-use taraz_filter::{discretize, Discretization, Linearization, ProcessJacobian, ProcessModel};
+use taraz_filter::{
+    dense_covariance, discretize, DiscreteModel, Discretization, Linearization, ProcessJacobian,
+    ProcessModel,
+};
 
 use super::models::{b6, g15, g6, ErrorBlocks, Matrix6};
+use super::sparse::{propagate_covariance_15, propagate_covariance_6, Transition15};
 use super::ImuNoise;
 
 /// Nominal (estimated) navigation point at which the error model is linearised: position,
@@ -36,6 +40,12 @@ impl OperatingPoint {
 /// [`Sins15::point`] (the state argument is the error, which does not enter `F`), and
 /// [`ProcessModel::propagate`] maps the error mean by `Φ = e^{F dt}`. Update the operating
 /// point from the mechanisation before each prediction.
+///
+/// Filter hooks: [`ProcessJacobian::propagate_with`] is `Φ δx` with the step's `Φ` (one
+/// discretisation per prediction, or a cached step), and
+/// [`ProcessJacobian::propagate_covariance`] is the block kernel of
+/// [`super::sparse::propagate_covariance_15`] (equal to the dense product to rounding,
+/// `tests/hooks.rs`).
 #[derive(Debug, Clone, Copy, PartialEq)]
 pub struct Sins15 {
     /// Earth model (must be the one the mechanisation uses).
@@ -100,6 +110,31 @@ impl ProcessJacobian<15, 12> for Sins15 {
 
     fn discretization(&self) -> Discretization {
         self.method
+    }
+
+    /// `Φ δx` with the step's `Φ` (no second discretisation).
+    fn propagate_with(
+        &self,
+        x: &SVector<f64, 15>,
+        _u: &SVector<f64, 0>,
+        _dt: f64,
+        step: &DiscreteModel<15>,
+    ) -> SVector<f64, 15> {
+        step.phi * x
+    }
+
+    /// The block kernel [`propagate_covariance_15`] (skips the `[0 I]` bias rows of `Φ`,
+    /// ≈ 2× fewer multiply-adds); dense [`dense_covariance`] if `Φ` lacks that structure
+    /// (e.g. a caller-built step with bias dynamics).
+    fn propagate_covariance(
+        &self,
+        p: &SMatrix<f64, 15, 15>,
+        step: &DiscreteModel<15>,
+    ) -> SMatrix<f64, 15, 15> {
+        match Transition15::from_dense(&step.phi) {
+            Ok(t) => propagate_covariance_15(p, &t, &step.qd),
+            Err(_) => dense_covariance(p, step),
+        }
     }
 }
 
@@ -186,5 +221,29 @@ impl ProcessJacobian<6, 6, 6> for Sins6 {
 
     fn discretization(&self) -> Discretization {
         self.method
+    }
+
+    /// `Φ δx` with the step's `Φ`, **without** the control term: in the aligners the
+    /// control `U` (the bias left in the data) enters the nominal state through the
+    /// mechanisation, so the error mean is propagated homogeneously.
+    /// [`ProcessModel::propagate`] keeps the exact `Φ δx + Γ U` form for callers that
+    /// propagate the error with `U` themselves.
+    fn propagate_with(
+        &self,
+        x: &SVector<f64, 6>,
+        _u: &SVector<f64, 6>,
+        _dt: f64,
+        step: &DiscreteModel<6>,
+    ) -> SVector<f64, 6> {
+        step.phi * x
+    }
+
+    /// [`propagate_covariance_6`] (`Φ (P Φᵀ)`, exactly symmetric).
+    fn propagate_covariance(
+        &self,
+        p: &SMatrix<f64, 6, 6>,
+        step: &DiscreteModel<6>,
+    ) -> SMatrix<f64, 6, 6> {
+        propagate_covariance_6(p, &step.phi, &step.qd)
     }
 }
