@@ -12,8 +12,10 @@
 pub mod attitude;
 pub mod error_model;
 pub mod fixed_site;
+pub mod measurements;
 pub mod mechanisation;
 pub mod nav;
+pub mod nominal;
 
 use nalgebra::{Matrix3, Vector3};
 
@@ -22,8 +24,10 @@ pub use attitude::{
     AttitudeError, Euler,
 };
 pub use fixed_site::FixedSite;
+pub use measurements::{PositionFix, ReferenceAttitude, ZeroVelocity};
 pub use mechanisation::{nav_rates, Increments, MechanisationError, NavRates, Strapdown};
 pub use nav::{stationary_sensor_outputs, NavState};
+pub use nominal::{AttitudeNominal, SinsNominal};
 
 /// Skew-symmetric (cross-product) matrix `[v×]`: `skew(v) * u = v × u`.
 ///
