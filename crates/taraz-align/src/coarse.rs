@@ -20,9 +20,14 @@
 //! the gyro errors into every row, including the level rows; TRIAD keeps them in the
 //! heading only. The Monte-Carlo test `triad_beats_svd_on_level` measures it.
 
-use nalgebra::{Matrix3, Vector3};
+use nalgebra::{Matrix3, Matrix6, Vector3};
+use taraz_imu::ImuSample;
 
+use crate::aligner::{Aligner, Method};
+use crate::check::Checker;
+use crate::config::{AlignConfig, Mode};
 use crate::error::AlignError;
+use crate::result::{observability_flags, AlignResult, AttitudeEstimate, Diagnostics};
 use crate::rot::{nearest_rotation, skew};
 
 /// Which orthonormal coarse solution to use.
@@ -136,11 +141,131 @@ pub fn coarse_align(
     })
 }
 
+/// The coarse alignment as a streaming [`Aligner`]: means of the specific force and the
+/// rate over the samples pushed, then [`coarse_align`].
+///
+/// Covariance of the analytic solution (it has none of its own): level from the mean's
+/// white noise and the unknown horizontal accelerometer bias, heading from the gyro-bias
+/// uncertainty against the horizontal Earth rate,
+///
+/// ```text
+/// σ_level   = max(atan(VRW/√T / g), atan(σ_ba / g))
+/// σ_heading = atan(√(σ_bg² + ARW²/T) / (Ω cos L))      (≤ π)
+/// ```
+///
+/// with σ_ba, σ_bg the bias priors. The biases are not estimated (all flagged
+/// unobservable, covariance = prior).
+#[derive(Debug, Clone)]
+pub struct CoarseAligner {
+    cfg: AlignConfig,
+    checker: Checker,
+    f_sum: Vector3<f64>,
+    w_sum: Vector3<f64>,
+}
+
+impl CoarseAligner {
+    /// Aligner for `cfg` (its mode is ignored: the coarse solution never uses a reference).
+    pub fn new(cfg: &AlignConfig) -> Result<Self, AlignError> {
+        cfg.validate()?;
+        Ok(Self {
+            cfg: cfg.clone(),
+            checker: Checker::default(),
+            f_sum: Vector3::zeros(),
+            w_sum: Vector3::zeros(),
+        })
+    }
+
+    /// Coarse solution from the means so far.
+    pub fn solution(&self) -> Result<CoarseSolution, AlignError> {
+        self.checker.require(self.cfg.min_duration)?;
+        let n = self.checker.index as f64;
+        let cfg = &self.cfg;
+        let g = cfg.earth.gravity(cfg.position.lat, cfg.position.height);
+        coarse_align(
+            &(self.f_sum / n),
+            &(self.w_sum / n),
+            cfg.position.lat,
+            g,
+            cfg.earth.omega_ie,
+            cfg.coarse_method,
+        )
+    }
+
+    /// 1σ of [roll-ish ε_N, ε_E, heading ε_D] of the analytic solution (see the type docs).
+    pub fn attitude_sigma(&self) -> Vector3<f64> {
+        let cfg = &self.cfg;
+        let t = self.checker.duration().max(1e-9);
+        let g = cfg.earth.gravity(cfg.position.lat, cfg.position.height);
+        let vrw = cfg.noise.accel_vrw().max();
+        let arw = cfg.noise.gyro_arw().max();
+        let level = (vrw / t.sqrt() / g)
+            .atan()
+            .max((cfg.priors.accel_bias / g).atan());
+        let gyro = (cfg.priors.gyro_bias.powi(2) + arw * arw / t).sqrt();
+        let heading = (gyro / (cfg.earth.omega_ie * cfg.position.lat.cos()))
+            .atan()
+            .min(std::f64::consts::PI);
+        Vector3::new(level, level, heading)
+    }
+}
+
+impl Aligner for CoarseAligner {
+    fn method(&self) -> Method {
+        Method::Coarse
+    }
+
+    fn push(&mut self, sample: &ImuSample) -> Result<(), AlignError> {
+        let (_, w, f) = self.checker.check(sample)?;
+        self.f_sum += f;
+        self.w_sum += w;
+        Ok(())
+    }
+
+    fn finish(&mut self) -> Result<AlignResult, AlignError> {
+        let sol = self.solution()?;
+        let s = self.attitude_sigma();
+        let prior = self.cfg.bias_prior_sigma();
+        let bias_cov = Matrix6::from_diagonal(&prior.map(|v| v * v));
+        Ok(AlignResult {
+            method: Method::Coarse,
+            mode: Mode::UnknownAttitude.name(),
+            attitude: AttitudeEstimate::new(
+                sol.c_b_n,
+                Matrix3::from_diagonal(&s.component_mul(&s)),
+            )?,
+            accel_bias: Vector3::zeros(),
+            gyro_bias: Vector3::zeros(),
+            bias_cov,
+            // posterior = prior: every component flagged unobservable
+            observability: observability_flags(&bias_cov, &prior, 0.0),
+            history: None,
+            diagnostics: Diagnostics {
+                updates: 0,
+                nis_mean: 0.0,
+                nis_dof: 0,
+                samples: self.checker.index,
+                duration: self.checker.duration(),
+                input_static: None,
+                span_start: 0.0,
+            },
+        })
+    }
+}
+
 #[cfg(test)]
 mod tests {
     use super::*;
-    use crate::rot::{attitude_error, dcm_from_euler};
-    use crate::units::{DEG, DEG_PER_H, UG};
+    use taraz_imu::units::{DEG, DEG_PER_H, MICRO_G as UG};
+    use taraz_sins::Attitude;
+
+    fn dcm_from_euler(r: f64, p: f64, y: f64) -> Matrix3<f64> {
+        Attitude::from_euler(r, p, y).c_b_n()
+    }
+
+    fn attitude_error(est: &Matrix3<f64>, truth: &Matrix3<f64>) -> Vector3<f64> {
+        let a = Attitude::from_c_b_n_nearest(est).unwrap();
+        taraz_sins::attitude_error(&a, &Attitude::from_c_b_n(truth).unwrap())
+    }
     use rand::SeedableRng;
     use rand_chacha::ChaCha8Rng;
     use rand_distr::{Distribution, Normal};

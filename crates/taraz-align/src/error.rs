@@ -40,6 +40,12 @@ pub enum AlignError {
     /// Invalid configuration (message says which field).
     #[error("invalid configuration: {0}")]
     Config(String),
+    /// A matrix or quaternion that should be a rotation is not one.
+    #[error("not a rotation: {0}")]
+    Attitude(#[from] taraz_sins::AttitudeError),
+    /// The input log could not be checked (static detector, validation).
+    #[error("{0}")]
+    Imu(String),
     /// The data cannot be aligned (e.g. no gravity, polar latitude).
     #[error("degenerate input: {0}")]
     Degenerate(String),

@@ -1,102 +1,73 @@
-//! Static alignment and sensor-bias calibration of a strapdown INS.
+//! Static alignment and sensor-bias calibration of a strapdown INS, composed from the
+//! workspace parts:
 //!
-//! Composition of the workspace parts: the Earth model of `taraz-earth`, the strapdown
-//! error model of eq. 16 / eq. 25, a linear Kalman filter, and IMU readings.
+//! ```text
+//!  taraz-filter   traits ProcessJacobian (+ mean/covariance hooks), ErrorMeasurement,
+//!                 Inject; ErrorState; Augmented (+ constant reference-error states)
+//!  taraz-sins     Sins15 (eq. 16), Sins6 (eq. 25) implement ProcessJacobian;
+//!                 SinsNominal / AttitudeNominal implement Inject; ZeroVelocity,
+//!                 PositionFix, ReferenceAttitude implement ErrorMeasurement;
+//!                 Strapdown / SummedStrapdown / FixedSite advance the nominal state
+//!  taraz-imu      ImuSample, the static detector, units, the simulator
+//!  taraz-align    FineModel: which model, nominal and measurements; FineAligner: the one
+//!                 driver (schedule, Φ/Q_d cache, history, diagnostics); Aligner trait
+//! ```
 //!
-//! * [`coarse`] — analytic coarse alignment (eq. 17-22): printed eq. 21, TRIAD (default),
-//!   SVD-nearest rotation.
-//! * [`TraditionalAligner`] — 15-state error-state EKF (+3 reference-error states when
-//!   the attitude is known).
+//! * [`coarse`] — analytic coarse alignment (eq. 17-22) and [`CoarseAligner`].
+//! * [`TraditionalAligner`] — 15-state error-state EKF (+3 reference-error states).
 //! * [`ProposedAligner`] — the paper's method: analytic bias means + 6-state EKF.
-//! * [`align`] / [`align_both`] — run from any re-iterable stream of [`ImuReading`]s;
-//!   [`align_log`] also runs a static detector and refuses (or trims) moving input.
-//! * [`sim`] — a seeded, streaming simulator of a static IMU; [`scenario`] — the paper's
-//!   scenario and the Monte-Carlo statistics of the reproduction.
+//! * [`Aligner`] — the one interface; [`Method::build`] the one place that builds by
+//!   method; [`align`], [`align_methods`], [`align_both`] run any of them over a stream,
+//!   [`align_log`] also runs `taraz_imu`'s static detector and refuses (or trims) motion.
+//! * [`scenario`] — the paper's scenario (simulated by `taraz_imu::sim`) and the
+//!   Monte-Carlo statistics of the reproduction.
 //!
 //! Conventions: NED / FRD, C_b^n body→nav, measured = true + bias + noise, SI units
-//! inside (µg, °/h, arcsec only in [`units`] and at the edges), attitude error
+//! inside (µg, °/h, arcsec only in `taraz_imu::units` and at the edges), attitude error
 //! Ĉ = exp(−[ε×]) C. Two modes ([`Mode`]): known attitude (calibration; every bias
 //! observable) and unknown attitude (field alignment; horizontal accelerometer biases and
 //! the east gyro bias are not observable and are flagged, never reported as estimated).
 
 #![warn(missing_docs)]
 
+pub mod aligner;
+mod check;
 pub mod coarse;
 pub mod config;
+pub mod driver;
 pub mod error;
-pub mod input;
-mod kf;
-mod model;
-pub mod motion;
 pub mod proposed;
 pub mod result;
 mod rot;
 pub mod scenario;
-pub mod sim;
 pub mod traditional;
-pub mod units;
 
-pub use coarse::{coarse_align, printed_matrix, CoarseMethod, CoarseSolution};
-pub use config::{AlignConfig, BiasCovModel, Mode, MotionPolicy, NoiseDensities, Priors};
+pub use aligner::{Aligner, Method};
+pub use coarse::{coarse_align, printed_matrix, CoarseAligner, CoarseMethod, CoarseSolution};
+pub use config::{AlignConfig, BiasCovModel, Mode, MotionPolicy, Priors};
+pub use driver::{FineAligner, FineModel};
 pub use error::AlignError;
-pub use input::{ImuReading, Reading};
 pub use proposed::ProposedAligner;
-pub use result::{AlignResult, AttitudeEstimate, Diagnostics, HistoryRow, Method, Observability};
+pub use result::{AlignResult, AttitudeEstimate, Diagnostics, HistoryRow, Observability};
 pub use traditional::TraditionalAligner;
 
-use nalgebra::{Matrix3, Vector3};
+use std::borrow::Borrow;
 
-use input::Checker;
-
-/// Mean specific force and angular rate of a stream: (f̄ (m/s²), ω̄ (rad/s), samples,
-/// duration s). Validates every reading.
-pub fn stream_means<I>(samples: I) -> Result<(Vector3<f64>, Vector3<f64>, usize, f64), AlignError>
-where
-    I: IntoIterator,
-    I::Item: ImuReading,
-{
-    let mut ck = Checker::default();
-    let mut f = Vector3::zeros();
-    let mut w = Vector3::zeros();
-    for r in samples {
-        let (_, wi, fi) = ck.check(&r)?;
-        f += fi;
-        w += wi;
-    }
-    if ck.index == 0 {
-        return Err(AlignError::TooShort {
-            samples: 0,
-            duration: 0.0,
-            min_duration: 0.0,
-        });
-    }
-    let n = ck.index as f64;
-    Ok((f / n, w / n, ck.index, ck.duration()))
-}
+use nalgebra::Matrix3;
+use taraz_imu::detect::{detect_static, DetectorOptions};
+use taraz_imu::{ImuLog, ImuSample};
 
 /// Coarse alignment of a whole stream with the configured method.
 pub fn coarse_from_stream<I>(samples: I, cfg: &AlignConfig) -> Result<CoarseSolution, AlignError>
 where
     I: IntoIterator,
-    I::Item: ImuReading,
+    I::Item: Borrow<ImuSample>,
 {
-    let (f, w, n, t) = stream_means(samples)?;
-    if t < cfg.min_duration {
-        return Err(AlignError::TooShort {
-            samples: n,
-            duration: t,
-            min_duration: cfg.min_duration,
-        });
+    let mut a = CoarseAligner::new(cfg)?;
+    for s in samples {
+        a.push(s.borrow())?;
     }
-    let g = cfg.earth.gravity(cfg.position.lat, cfg.position.height);
-    coarse_align(
-        &f,
-        &w,
-        cfg.position.lat,
-        g,
-        cfg.earth.omega_ie,
-        cfg.coarse_method,
-    )
+    a.solution()
 }
 
 /// Start attitude of the fine aligners: the reference (known mode) or the coarse
@@ -104,7 +75,7 @@ where
 pub fn initial_attitude<I>(samples: I, cfg: &AlignConfig) -> Result<Matrix3<f64>, AlignError>
 where
     I: IntoIterator,
-    I::Item: ImuReading,
+    I::Item: Borrow<ImuSample>,
 {
     match &cfg.mode {
         Mode::KnownAttitude { reference, .. } => Ok(*reference),
@@ -112,78 +83,97 @@ where
     }
 }
 
+/// Run several aligners in one pass over a re-iterable stream (plus the coarse pass in
+/// the unknown mode when a fine method is asked for). One result per method, in order: an
+/// aligner that fails does not stop the others. The outer error is for what fails them
+/// all (configuration, the coarse pass).
+pub fn align_methods<I>(
+    samples: I,
+    cfg: &AlignConfig,
+    methods: &[Method],
+) -> Result<Vec<Result<AlignResult, AlignError>>, AlignError>
+where
+    I: IntoIterator + Clone,
+    I::Item: Borrow<ImuSample>,
+{
+    cfg.validate()?;
+    let c0 = if methods.iter().any(Method::needs_start_attitude) {
+        initial_attitude(samples.clone(), cfg)?
+    } else {
+        Matrix3::identity()
+    };
+    let mut aligners: Vec<Result<Box<dyn Aligner>, AlignError>> =
+        methods.iter().map(|m| m.build(cfg, &c0)).collect();
+    for s in samples {
+        for slot in aligners.iter_mut() {
+            if let Ok(a) = slot {
+                if let Err(e) = a.push(s.borrow()) {
+                    *slot = Err(e);
+                }
+            }
+        }
+    }
+    Ok(aligners
+        .into_iter()
+        .map(|slot| slot.and_then(|mut a| a.finish()))
+        .collect())
+}
+
 /// Run one aligner over a re-iterable stream (iterated twice in the unknown mode).
 pub fn align<I>(samples: I, cfg: &AlignConfig, method: Method) -> Result<AlignResult, AlignError>
 where
     I: IntoIterator + Clone,
-    I::Item: ImuReading,
+    I::Item: Borrow<ImuSample>,
 {
-    cfg.validate()?;
-    let c0 = initial_attitude(samples.clone(), cfg)?;
-    match method {
-        Method::Traditional => {
-            let mut a = TraditionalAligner::new(cfg, &c0)?;
-            for r in samples {
-                a.push(&r)?;
-            }
-            a.finish()
-        }
-        Method::Proposed => {
-            let mut a = ProposedAligner::new(cfg, &c0)?;
-            for r in samples {
-                a.push(&r)?;
-            }
-            a.finish()
-        }
-    }
+    align_methods(samples, cfg, &[method])?
+        .pop()
+        .unwrap_or(Err(AlignError::Config("no method".into())))
 }
 
-/// Run both aligners in one pass (plus the coarse pass in the unknown mode):
-/// (traditional, proposed).
+/// Run the traditional and the proposed aligner in one pass: (traditional, proposed).
 pub fn align_both<I>(
     samples: I,
     cfg: &AlignConfig,
 ) -> Result<(AlignResult, AlignResult), AlignError>
 where
     I: IntoIterator + Clone,
-    I::Item: ImuReading,
+    I::Item: Borrow<ImuSample>,
 {
-    cfg.validate()?;
-    let c0 = initial_attitude(samples.clone(), cfg)?;
-    let mut t = TraditionalAligner::new(cfg, &c0)?;
-    let mut p = ProposedAligner::new(cfg, &c0)?;
-    for r in samples {
-        t.push(&r)?;
-        p.push(&r)?;
+    let mut r = align_methods(samples, cfg, &[Method::Traditional, Method::Proposed])?.into_iter();
+    match (r.next(), r.next()) {
+        (Some(t), Some(p)) => Ok((t?, p?)),
+        _ => Err(AlignError::Config("aligner results missing".into())),
     }
-    Ok((t.finish()?, p.finish()?))
 }
 
-/// Align a recorded log: run the static detector first; moving input is refused with
-/// [`AlignError::Moving`] (naming the first moving interval) or, with
-/// [`MotionPolicy::TrimToQuiet`], trimmed to the longest quiet span.
-pub fn align_log<R: ImuReading>(
-    log: &[R],
-    cfg: &AlignConfig,
-    method: Method,
-) -> Result<AlignResult, AlignError> {
+/// Align a recorded log: run `taraz_imu`'s static detector first (thresholds from the
+/// data); moving input is refused with [`AlignError::Moving`] (naming the first disturbed
+/// interval) or, with [`MotionPolicy::TrimToQuiet`], trimmed to the longest quiet span.
+pub fn align_log(log: &ImuLog, cfg: &AlignConfig, method: Method) -> Result<AlignResult, AlignError> {
     cfg.validate()?;
-    let verdict = motion::detect(log, &cfg.noise)?;
-    let (span, is_static) = match (verdict.moving.first(), cfg.motion) {
-        (None, _) => (0..log.len(), true),
+    let report = detect_static(log, &DetectorOptions::default())
+        .map_err(|e| AlignError::Imu(e.to_string()))?;
+    let (slice, is_static) = match (report.disturbed.first(), cfg.motion) {
+        (None, _) => (&log.samples[..], true),
         (Some(m), MotionPolicy::Refuse) => {
             return Err(AlignError::Moving {
-                start: m.0,
-                end: m.1,
+                start: m.start,
+                end: m.stop,
             })
         }
-        (Some(_), MotionPolicy::TrimToQuiet) => (verdict.longest_quiet.clone(), false),
+        (Some(_), MotionPolicy::TrimToQuiet) => match report.longest_quiet {
+            Some(q) => (&log.samples[q.first..q.end], false),
+            None => {
+                return Err(AlignError::Degenerate(
+                    "the static detector found no quiet span".into(),
+                ))
+            }
+        },
     };
-    let slice = &log[span.clone()];
     let mut res = align(slice.iter(), cfg, method)?;
     res.diagnostics.input_static = Some(is_static);
-    res.diagnostics.span_start = match (slice.first(), log.first()) {
-        (Some(a), Some(b)) => a.time() - b.time(),
+    res.diagnostics.span_start = match (slice.first(), log.samples.first()) {
+        (Some(a), Some(b)) => a.t - b.t,
         _ => 0.0,
     };
     Ok(res)

@@ -1,58 +1,83 @@
 //! The aligners' result type.
 
 use nalgebra::{Matrix3, Matrix6, UnitQuaternion, Vector3, Vector6};
+use taraz_sins::Attitude;
 
-use crate::rot::{euler_from_dcm, quaternion_of};
+pub use crate::aligner::Method;
+use crate::error::AlignError;
+use crate::rot::attitude_of;
 
-/// Which aligner produced a result.
-#[derive(Debug, Clone, Copy, PartialEq, Eq)]
-pub enum Method {
-    /// Coarse alignment followed by the 15-state error-state EKF of eq. 16.
-    Traditional,
-    /// The paper's method: analytic bias means (eq. 23-24) + 6-state EKF (eq. 25).
-    Proposed,
-}
-
-impl Method {
-    /// Short name used in outputs: `traditional` or `proposed`.
-    pub fn name(&self) -> &'static str {
-        match self {
-            Method::Traditional => "traditional",
-            Method::Proposed => "proposed",
-        }
-    }
-}
-
-/// Estimated attitude (body FRD → NED).
+/// Estimated attitude (body FRD → NED) with the covariance of its error ε.
 #[derive(Debug, Clone, Copy, PartialEq)]
 pub struct AttitudeEstimate {
-    /// C_b^n.
-    pub c_b_n: Matrix3<f64>,
+    /// C_b^n (a rotation by construction).
+    pub attitude: Attitude,
     /// 3×3 covariance of the attitude error ε (NED, rad²).
     pub cov: Matrix3<f64>,
 }
 
 impl AttitudeEstimate {
+    /// From a rotation matrix C_b^n; a matrix that is not a rotation is an error.
+    pub fn new(c_b_n: Matrix3<f64>, cov: Matrix3<f64>) -> Result<Self, AlignError> {
+        Ok(Self {
+            attitude: attitude_of(&c_b_n)?,
+            cov,
+        })
+    }
+    /// C_b^n.
+    pub fn c_b_n(&self) -> Matrix3<f64> {
+        self.attitude.c_b_n()
+    }
     /// Euler ZYX angles [roll, pitch, yaw], rad.
     pub fn euler(&self) -> Vector3<f64> {
-        euler_from_dcm(&self.c_b_n)
+        self.attitude.euler().to_vector()
     }
     /// Unit quaternion of C_b^n (Hamilton, body → nav).
     pub fn quaternion(&self) -> UnitQuaternion<f64> {
-        quaternion_of(&self.c_b_n)
+        self.attitude.quaternion()
     }
-    /// Attitude error ε = −log(Ĉ Cᵀ) against a true C_b^n, rad (NED).
-    pub fn error_against(&self, truth: &Matrix3<f64>) -> Vector3<f64> {
-        crate::rot::attitude_error(&self.c_b_n, truth)
+    /// 1σ of ε (NED), rad.
+    pub fn sigma(&self) -> Vector3<f64> {
+        self.cov.diagonal().map(|v| v.max(0.0).sqrt())
     }
-    /// Euler-angle differences (estimate − truth) [roll, pitch, yaw], rad, yaw wrapped.
-    pub fn euler_error_against(&self, truth: &Matrix3<f64>) -> Vector3<f64> {
-        let d = self.euler() - euler_from_dcm(truth);
+    /// Attitude error ε = −log(Ĉ Cᵀ) against a true attitude, rad (NED).
+    pub fn error_against(&self, truth: &Attitude) -> Vector3<f64> {
+        taraz_sins::attitude_error(&self.attitude, truth)
+    }
+    /// Euler-angle differences (estimate − truth) [roll, pitch, yaw], rad, wrapped.
+    pub fn euler_error_against(&self, truth: &Attitude) -> Vector3<f64> {
+        let d = self.euler() - truth.euler().to_vector();
         let wrap = |a: f64| {
             (a + std::f64::consts::PI).rem_euclid(std::f64::consts::TAU) - std::f64::consts::PI
         };
         Vector3::new(wrap(d[0]), wrap(d[1]), wrap(d[2]))
     }
+    /// NEES of the attitude against the truth, `εᵀ P⁻¹ ε` over the components whose σ is
+    /// below `max_sigma` (rad; e.g. π/2 to drop an unknown heading); `None` when none
+    /// is, or the block is singular. Returns (NEES, dimension).
+    pub fn nees(&self, truth: &Attitude, max_sigma: f64) -> Option<(f64, usize)> {
+        let e = self.error_against(truth);
+        let s = self.sigma();
+        let idx: Vec<usize> = (0..3).filter(|&i| s[i] < max_sigma).collect();
+        nees_over(&idx, |i| e[i], |i, j| self.cov[(i, j)])
+    }
+}
+
+/// NEES of the error components `idx` with covariance entries `cov(i, j)`.
+fn nees_over(
+    idx: &[usize],
+    err: impl Fn(usize) -> f64,
+    cov: impl Fn(usize, usize) -> f64,
+) -> Option<(f64, usize)> {
+    if idx.is_empty() {
+        return None;
+    }
+    let k = idx.len();
+    let p = nalgebra::DMatrix::from_fn(k, k, |r, c| cov(idx[r], idx[c]));
+    let e = nalgebra::DVector::from_fn(k, |r, _| err(idx[r]));
+    let chol = p.cholesky()?;
+    let x = chol.solve(&e);
+    Some((e.dot(&x), k))
 }
 
 /// Observability verdict of one bias component.
@@ -159,9 +184,6 @@ impl AlignResult {
         let idx: Vec<usize> = (0..6)
             .filter(|&i| self.observability[i].observable)
             .collect();
-        if idx.is_empty() {
-            return None;
-        }
         let e_full = Vector6::new(
             self.accel_bias[0] - true_accel[0],
             self.accel_bias[1] - true_accel[1],
@@ -170,12 +192,7 @@ impl AlignResult {
             self.gyro_bias[1] - true_gyro[1],
             self.gyro_bias[2] - true_gyro[2],
         );
-        let k = idx.len();
-        let p = nalgebra::DMatrix::from_fn(k, k, |r, c| self.bias_cov[(idx[r], idx[c])]);
-        let e = nalgebra::DVector::from_fn(k, |r, _| e_full[idx[r]]);
-        let chol = p.cholesky()?;
-        let x = chol.solve(&e);
-        Some((e.dot(&x), k))
+        nees_over(&idx, |i| e_full[i], |i, j| self.bias_cov[(i, j)])
     }
 }
 

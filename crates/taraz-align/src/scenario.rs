@@ -9,18 +9,16 @@
 //! (the grade presets' bias instability is not simulated).
 
 use nalgebra::{Matrix3, Vector3};
-use rand::SeedableRng;
-use rand_chacha::ChaCha8Rng;
-use rand_distr::{Distribution, StandardNormal};
 use taraz_earth::{Earth, Geodetic};
-use taraz_imu::Grade;
+use taraz_imu::sim::{reference_attitude, Scenario as ImuScenario, SimIter};
+use taraz_imu::units::{ARCSEC, DEG, DEG_PER_H, MICRO_G as UG};
+use taraz_imu::{Grade, ImuErrorSpec};
+use taraz_sins::error_model::ImuNoise;
+use taraz_sins::Attitude;
 
-use crate::config::{AlignConfig, Mode, NoiseDensities, Priors};
+use crate::config::{AlignConfig, Mode, Priors};
 use crate::error::AlignError;
 use crate::result::AlignResult;
-use crate::rot::{apply_attitude_error, dcm_from_euler};
-use crate::sim::StaticImuStream;
-use crate::units::{ARCSEC, DEG, DEG_PER_H, UG};
 
 /// Published values of the paper's Table 2 (traditional) and Table 3 (proposed):
 /// (gyro °/h, accelerometer µg), body x, y, z.
@@ -59,8 +57,8 @@ pub struct Scenario {
     pub accel_bias: Vector3<f64>,
     /// True gyro bias, body, rad/s.
     pub gyro_bias: Vector3<f64>,
-    /// IMU white noise.
-    pub noise: NoiseDensities,
+    /// IMU white noise (isotropic).
+    pub noise: ImuNoise,
     /// Grade name (for output).
     pub grade: String,
     /// Mode.
@@ -76,18 +74,22 @@ pub fn grade_from_name(name: &str) -> Option<Grade> {
     Grade::ALL.into_iter().find(|g| g.name() == name)
 }
 
-/// White-noise densities of a grade preset.
-pub fn grade_noise(grade: Grade) -> NoiseDensities {
+/// White-noise densities of a grade preset (no bias random walk: the paper's constant
+/// biases).
+pub fn grade_noise(grade: Grade) -> Result<ImuNoise, AlignError> {
     let s = grade.spec();
-    NoiseDensities {
-        arw: s.gyro.white,
-        vrw: s.accel.white,
-    }
+    white_noise(s.gyro.white, s.accel.white)
+}
+
+/// Isotropic white noise: ARW (rad/√s) and VRW (m/s/√s), no bias random walk.
+pub fn white_noise(arw: f64, vrw: f64) -> Result<ImuNoise, AlignError> {
+    ImuNoise::isotropic(vrw, arw, 0.0, 0.0).map_err(|e| AlignError::Config(e.to_string()))
 }
 
 impl Scenario {
     /// The paper's scenario, tactical white noise, known attitude to 0.01″, 600 s.
     pub fn paper() -> Self {
+        let tactical = Grade::Tactical.spec();
         Self {
             position: Geodetic::from_degrees(34.35, 58.68, 1000.0),
             euler: Vector3::new(1.0 * DEG, -2.0 * DEG, 30.0 * DEG),
@@ -95,7 +97,8 @@ impl Scenario {
             duration: 600.0,
             accel_bias: Vector3::new(250.0, -200.0, -250.0) * UG,
             gyro_bias: Vector3::new(2.0, 1.5, 2.5) * DEG_PER_H,
-            noise: grade_noise(Grade::Tactical),
+            noise: ImuNoise::isotropic(tactical.accel.white, tactical.gyro.white, 0.0, 0.0)
+                .unwrap_or_else(|_| unreachable!("the tactical preset's densities are valid")),
             grade: Grade::Tactical.name().to_string(),
             mode: ScenarioMode::KnownAttitude {
                 sigma: 0.01 * ARCSEC,
@@ -107,41 +110,46 @@ impl Scenario {
     }
 
     /// Same scenario with another grade's white noise.
-    pub fn with_grade(mut self, grade: Grade) -> Self {
-        self.noise = grade_noise(grade);
+    pub fn with_grade(mut self, grade: Grade) -> Result<Self, AlignError> {
+        self.noise = grade_noise(grade)?;
         self.grade = grade.name().to_string();
-        self
+        Ok(self)
+    }
+
+    /// True attitude.
+    pub fn truth(&self) -> Attitude {
+        Attitude::from_euler(self.euler[0], self.euler[1], self.euler[2])
     }
 
     /// True C_b^n.
     pub fn truth_c_b_n(&self) -> Matrix3<f64> {
-        dcm_from_euler(self.euler[0], self.euler[1], self.euler[2])
+        self.truth().c_b_n()
     }
 
-    /// Number of samples.
+    /// Number of samples: `duration · rate + 1` (both ends included, so the span is
+    /// exactly `duration`).
     pub fn samples(&self) -> usize {
         (self.duration * self.rate_hz).round() as usize + 1
     }
 
-    /// White-noise bounds on the bias std after T: (VRW/√T m/s², ARW/√T rad/s).
+    /// White-noise bounds on the bias std after T: (VRW/√T m/s², ARW/√T rad/s), largest
+    /// axis.
     pub fn bounds(&self) -> (f64, f64) {
         (
-            self.noise.vrw / self.duration.sqrt(),
-            self.noise.arw / self.duration.sqrt(),
+            self.noise.accel_vrw().max() / self.duration.sqrt(),
+            self.noise.gyro_arw().max() / self.duration.sqrt(),
         )
     }
 
-    /// Reference attitude of run `seed` (known mode) with its stated σ.
-    pub fn reference(&self, seed: u64) -> Option<(Matrix3<f64>, f64)> {
+    /// Reference attitude of run `seed` (known mode) with its stated σ: the truth rotated
+    /// by a random constant ν ~ N(0, σ²) per axis plus the fixed `offset`
+    /// (`taraz_imu::sim::reference_attitude`).
+    pub fn reference(&self, seed: u64) -> Option<(Attitude, f64)> {
         match self.mode {
-            ScenarioMode::KnownAttitude { sigma, offset } => {
-                let mut rng = ChaCha8Rng::seed_from_u64(seed ^ 0x005e_ed0f_4ef0);
-                let nu = Vector3::from_fn(|_, _| {
-                    let z: f64 = StandardNormal.sample(&mut rng);
-                    z * sigma
-                }) + offset;
-                Some((apply_attitude_error(&self.truth_c_b_n(), &nu), sigma))
-            }
+            ScenarioMode::KnownAttitude { sigma, offset } => Some((
+                reference_attitude(&self.truth(), sigma, &offset, seed),
+                sigma,
+            )),
             ScenarioMode::UnknownAttitude => None,
         }
     }
@@ -149,7 +157,10 @@ impl Scenario {
     /// Aligner configuration of run `seed`.
     pub fn config(&self, seed: u64) -> AlignConfig {
         let mode = match self.reference(seed) {
-            Some((reference, sigma)) => Mode::KnownAttitude { reference, sigma },
+            Some((reference, sigma)) => Mode::KnownAttitude {
+                reference: reference.c_b_n(),
+                sigma,
+            },
             None => Mode::UnknownAttitude,
         };
         let mut cfg = AlignConfig::new(self.position, mode, self.noise);
@@ -158,19 +169,32 @@ impl Scenario {
         cfg
     }
 
-    /// The simulated IMU stream of run `seed`.
-    pub fn stream(&self, seed: u64) -> StaticImuStream {
-        StaticImuStream::new(
-            &self.earth,
-            &self.position,
-            &self.truth_c_b_n(),
-            self.accel_bias,
-            self.gyro_bias,
-            self.noise,
-            1.0 / self.rate_hz,
-            self.samples(),
-            seed,
+    /// The IMU scenario of run `seed` for `taraz_imu`'s simulator: at rest, constant
+    /// biases, white noise of [`Self::noise`].
+    pub fn imu_scenario(&self, seed: u64) -> ImuScenario {
+        let spec = ImuErrorSpec::white_noise(
+            self.noise.gyro_arw().max() / taraz_imu::units::DEG_PER_SQRT_H,
+            self.noise.accel_vrw().max() / taraz_imu::units::MPS_PER_SQRT_H,
         )
+        .with_accel_bias(self.accel_bias)
+        .with_gyro_bias(self.gyro_bias);
+        let mut s = ImuScenario::new(
+            self.position,
+            self.truth(),
+            self.samples() as f64 / self.rate_hz,
+            self.rate_hz,
+            spec,
+            seed,
+        );
+        s.earth = self.earth;
+        s
+    }
+
+    /// The simulated IMU stream of run `seed` (constant memory).
+    pub fn stream(&self, seed: u64) -> Result<SimIter, AlignError> {
+        self.imu_scenario(seed)
+            .iter()
+            .map_err(|e| AlignError::Config(format!("scenario: {e}")))
     }
 
     /// One run of both aligners.
@@ -180,8 +204,8 @@ impl Scenario {
 
     /// One run of both aligners with a given configuration.
     pub fn run_with(&self, seed: u64, cfg: &AlignConfig) -> Result<RunOutcome, AlignError> {
-        let (traditional, proposed) = crate::align_both(self.stream(seed), cfg)?;
-        let truth = self.truth_c_b_n();
+        let (traditional, proposed) = crate::align_both(self.stream(seed)?, cfg)?;
+        let truth = self.truth();
         Ok(RunOutcome {
             traditional: MethodOutcome::new(traditional, &truth, &self.accel_bias, &self.gyro_bias),
             proposed: MethodOutcome::new(proposed, &truth, &self.accel_bias, &self.gyro_bias),
@@ -198,21 +222,20 @@ pub struct MethodOutcome {
     pub euler_error: Vector3<f64>,
     /// NEES of the observable bias components and its dimension.
     pub nees: Option<(f64, usize)>,
+    /// NEES of the attitude error (components with σ < 90°) and its dimension.
+    pub attitude_nees: Option<(f64, usize)>,
 }
 
 impl MethodOutcome {
-    fn new(
-        result: AlignResult,
-        truth: &Matrix3<f64>,
-        ba: &Vector3<f64>,
-        bg: &Vector3<f64>,
-    ) -> Self {
+    fn new(result: AlignResult, truth: &Attitude, ba: &Vector3<f64>, bg: &Vector3<f64>) -> Self {
         let euler_error = result.attitude.euler_error_against(truth);
         let nees = result.bias_nees(ba, bg);
+        let attitude_nees = result.attitude.nees(truth, std::f64::consts::FRAC_PI_2);
         Self {
             result,
             euler_error,
             nees,
+            attitude_nees,
         }
     }
 }

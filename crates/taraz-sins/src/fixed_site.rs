@@ -15,11 +15,11 @@
 //! nav frame). At rest the first-order terms cancel exactly; the neglected second-order
 //! terms leave `¼ ζ×(ζ×g^n)`-sized errors, ≈ 1.3·10⁻¹¹ m/s per 0.1-s step.
 
-use nalgebra::{Matrix3, Vector3};
+use nalgebra::Vector3;
 use taraz_earth::{Earth, Geodetic};
 
+use crate::attitude::{quat_exp, Attitude};
 use crate::mechanisation::Increments;
-use crate::so3_exp;
 
 /// Mechanisation at a fixed site (see the module docs). Cheap to copy.
 #[derive(Debug, Clone, Copy, PartialEq)]
@@ -39,16 +39,20 @@ impl FixedSite {
         }
     }
 
-    /// One step: updates `v_n` (NED, m/s) and `c_b_n` in place with the increments `inc`.
+    /// One step: updates `v_n` (NED, m/s) and the attitude in place with the increments
+    /// `inc` (quaternion product, re-normalised).
     #[inline]
-    pub fn step(&self, v_n: &mut Vector3<f64>, c_b_n: &mut Matrix3<f64>, inc: &Increments) {
+    pub fn step(&self, v_n: &mut Vector3<f64>, attitude: &mut Attitude, inc: &Increments) {
         let dt = inc.dt;
+        let c_b_n = attitude.c_b_n();
         let zeta = self.w_ie_n * dt;
-        let n0 = *c_b_n * inc.dv;
-        let dv_sf = *c_b_n * (inc.dv + inc.dtheta.cross(&inc.dv) * 0.5) - zeta.cross(&n0) * 0.5;
+        let n0 = c_b_n * inc.dv;
+        let dv_sf = c_b_n * (inc.dv + inc.dtheta.cross(&inc.dv) * 0.5) - zeta.cross(&n0) * 0.5;
         let coriolis = (self.w_ie_n * 2.0).cross(v_n);
         *v_n += dv_sf + (self.g_n - coriolis) * dt;
-        *c_b_n = so3_exp(&(-zeta)) * (*c_b_n * so3_exp(&inc.dtheta));
+        let mut q = quat_exp(&(-zeta)) * attitude.quaternion() * quat_exp(&inc.dtheta);
+        q.renormalize();
+        *attitude = Attitude::from_unit_quaternion(q);
     }
 }
 
@@ -70,7 +74,7 @@ mod tests {
         let att = Attitude::from_euler_degrees(2.0, -3.0, 120.0);
         let (f_b, w_b) = stationary_sensor_outputs(&earth, &pos, &att);
         let site = FixedSite::new(&earth, &pos);
-        let (mut v, mut c) = (Vector3::zeros(), att.c_b_n());
+        let (mut v, mut c) = (Vector3::zeros(), att);
         let inc = Increments::from_rates(&f_b, &w_b, 0.1);
         for _ in 0..36_000 {
             site.step(&mut v, &mut c, &inc);
@@ -78,9 +82,9 @@ mod tests {
         let zeta = earth.omega_ie * 0.1;
         let bound = 2.0 * 36_000.0 * 0.25 * zeta * zeta * site.g_n.z * 0.1;
         assert!(v.norm() < bound, "|V| = {:e} > {bound:e}", v.norm());
-        // the two rotations cancel exactly; rounding adds a few ulps per step (no
-        // re-orthonormalisation here), so the bound is 36 000 steps × 8 ε.
-        let drift = (c - att.c_b_n()).amax();
+        // the two rotations cancel exactly; rounding adds a few ulps per step, so the
+        // bound is 36 000 steps × 8 ε.
+        let drift = c.angle_to(&att);
         assert!(drift < 36_000.0 * 8.0 * f64::EPSILON, "attitude drift {drift:e}");
     }
 }
