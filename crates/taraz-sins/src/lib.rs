@@ -23,7 +23,9 @@ pub use attitude::{
     AttitudeError, Euler,
 };
 pub use measurements::{PositionFix, ReferenceAttitude, ZeroVelocity};
-pub use mechanisation::{nav_rates, Increments, MechanisationError, NavRates, Strapdown};
+pub use mechanisation::{
+    nav_rates, Increments, MechanisationError, NavRates, Strapdown, SummedStrapdown,
+};
 pub use nav::{stationary_sensor_outputs, NavState};
 pub use nominal::{AttitudeNominal, SinsNominal};
 

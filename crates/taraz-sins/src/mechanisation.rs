@@ -329,3 +329,115 @@ fn check_state(s: &NavState) -> Result<(), MechanisationError> {
         Err(MechanisationError::BadState(p))
     }
 }
+
+/// At-rest fast path: sums the body increments of `every` consecutive samples and takes one
+/// [`Strapdown::step_increments`] on the sum, i.e. the mechanisation runs at `1/every` of
+/// the sample rate.
+///
+/// Across consecutive *blocks* the two-sample coning/sculling corrections are applied as
+/// usual (the previous block's sum is passed as `prev`), so `every = 1` is exactly
+/// [`Strapdown::run_increments`]. *Within* a block the samples' coning
+/// `½ Σ_{i<j} Δθ_i × Δθ_j` and sculling `½ Σ_{i<j} (Δθ_i × Δv_j − Δv_i × Δθ_j)`-type terms
+/// are dropped.
+///
+/// # Error at rest
+///
+/// At rest the true increments of a block are all equal (`Δθ_i = C_n^b ω_ie^n Δt`,
+/// `Δv_i = −C_n^b g^n Δt`), so every dropped cross product vanishes identically and the
+/// summed step is as exact as the per-sample one (both only round; the integrator is exact at
+/// rest, see the module docs; `tests/summed_strapdown.rs` holds an hour at 100 Hz). The
+/// dropped terms are `O(|Δθ|²)` with `Δθ` the summed rotation: for any sub-increments they
+/// are at most `½ (Σ_i |Δθ_i|)²`, for Earth rate over `T = 0.1 s`
+/// `(Ω T)²/2 = (7.29e-5 · 0.1)²/2 ≈ 2.7e-11 rad` per block (and exactly 0 for the parallel
+/// increments at rest). With sensor noise the sub-increments are not parallel: for an angle
+/// random walk `N_θ` (rad/√s) the dropped coning per block has size ≲ `N_θ² T`, e.g. ARW
+/// 0.05 °/√h (1.45e-5 rad/√s), `T = 0.1 s`: 2e-11 rad per block, zero mean, a random walk
+/// of ≈ 4e-9 rad after an hour (36 000 blocks) — 10⁵ times below the ARW's own
+/// `N_θ √t ≈ 8.7e-4 rad`. Use it only while the vehicle is static (under real motion the
+/// dropped coning is `O(|ω|² T²)`).
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct SummedStrapdown {
+    /// The integrator the summed blocks go through.
+    pub strapdown: Strapdown,
+    /// Samples per block (`0` is treated as `1`).
+    pub every: usize,
+    sum: Option<Increments>,
+    count: usize,
+    prev: Option<Increments>,
+}
+
+impl SummedStrapdown {
+    /// Sums blocks of `every` samples through `strapdown`.
+    pub fn new(strapdown: Strapdown, every: usize) -> Self {
+        Self {
+            strapdown,
+            every,
+            sum: None,
+            count: 0,
+            prev: None,
+        }
+    }
+
+    /// Number of samples accumulated in the open block.
+    pub fn pending(&self) -> usize {
+        self.count
+    }
+
+    /// Adds one sample. `state` is the navigation state at the start of the open block (the
+    /// last state returned, or the initial state); it is read only when the block
+    /// completes. Returns the state at the end of the block when this sample completes it,
+    /// `None` otherwise. A sample with a bad `dt` or non-finite increments is rejected
+    /// (error) without touching the open block; a failed step leaves the block open.
+    pub fn push(
+        &mut self,
+        state: &NavState,
+        inc: &Increments,
+    ) -> Result<Option<NavState>, MechanisationError> {
+        if !(inc.dt.is_finite() && inc.dt > 0.0) {
+            return Err(MechanisationError::BadTimeStep(inc.dt));
+        }
+        if !(inc
+            .dtheta
+            .iter()
+            .chain(inc.dv.iter())
+            .all(|x| x.is_finite()))
+        {
+            return Err(MechanisationError::NonFiniteInput);
+        }
+        let sum = match self.sum {
+            Some(s) => Increments {
+                dtheta: s.dtheta + inc.dtheta,
+                dv: s.dv + inc.dv,
+                dt: s.dt + inc.dt,
+            },
+            None => *inc,
+        };
+        if self.count + 1 < self.every.max(1) {
+            self.sum = Some(sum);
+            self.count += 1;
+            return Ok(None);
+        }
+        let out = self
+            .strapdown
+            .step_increments(state, &sum, self.prev.as_ref())?;
+        self.prev = Some(sum);
+        self.sum = None;
+        self.count = 0;
+        Ok(Some(out))
+    }
+
+    /// Integrates the open (partial) block, if any, from `state`; `None` when no sample is
+    /// pending.
+    pub fn flush(&mut self, state: &NavState) -> Result<Option<NavState>, MechanisationError> {
+        let Some(sum) = self.sum else {
+            return Ok(None);
+        };
+        let out = self
+            .strapdown
+            .step_increments(state, &sum, self.prev.as_ref())?;
+        self.prev = Some(sum);
+        self.sum = None;
+        self.count = 0;
+        Ok(Some(out))
+    }
+}
