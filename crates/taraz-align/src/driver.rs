@@ -99,7 +99,7 @@ where
     M::Nominal: std::fmt::Debug,
 {
     /// Driver for `model`, starting from `nominal` with error covariance `p0`.
-    pub fn new(
+    pub fn with_model(
         cfg: &AlignConfig,
         model: M,
         nominal: M::Nominal,

@@ -2,7 +2,8 @@
 
 use nalgebra::Vector3;
 use taraz_align::scenario::{Scenario, ScenarioMode};
-use taraz_align::{align, align_log, AlignError, BiasCovModel, Method, MotionPolicy, Reading};
+use taraz_align::{align, align_log, AlignError, BiasCovModel, Method, MotionPolicy};
+use taraz_imu::{ImuLog, ImuSample};
 
 fn short(duration: f64) -> Scenario {
     let mut s = Scenario::paper();
@@ -21,8 +22,8 @@ fn summed_interval_costs_no_accuracy() {
     fine.cov_interval = 1;
     fine.nominal_interval = 1;
     let coarse = s.config(5);
-    let a = align(s.stream(5), &fine, Method::Traditional).unwrap();
-    let b = align(s.stream(5), &coarse, Method::Traditional).unwrap();
+    let a = align(s.stream(5).unwrap(), &fine, Method::Traditional).unwrap();
+    let b = align(s.stream(5).unwrap(), &coarse, Method::Traditional).unwrap();
     let sa = a.bias_sigma();
     let sb = b.bias_sigma();
     for i in 0..3 {
@@ -37,9 +38,9 @@ fn summed_interval_costs_no_accuracy() {
             sb[i]
         );
     }
-    let p1 = align(s.stream(5), &fine, Method::Proposed).unwrap();
-    let p2 = align(s.stream(5), &coarse, Method::Proposed).unwrap();
-    let e1 = p1.attitude.error_against(&p2.attitude.c_b_n);
+    let p1 = align(s.stream(5).unwrap(), &fine, Method::Proposed).unwrap();
+    let p2 = align(s.stream(5).unwrap(), &coarse, Method::Proposed).unwrap();
+    let e1 = p1.attitude.error_against(&p2.attitude.attitude);
     assert!(
         e1.norm() < 0.05 * p2.attitude.cov.trace().sqrt(),
         "{:e}",
@@ -53,9 +54,9 @@ fn summed_interval_costs_no_accuracy() {
 fn bias_covariance_models_agree() {
     let s = short(120.0);
     let mut cfg = s.config(2);
-    let a = align(s.stream(2), &cfg, Method::Proposed).unwrap();
+    let a = align(s.stream(2).unwrap(), &cfg, Method::Proposed).unwrap();
     cfg.bias_cov_model = BiasCovModel::WhiteNoise;
-    let b = align(s.stream(2), &cfg, Method::Proposed).unwrap();
+    let b = align(s.stream(2).unwrap(), &cfg, Method::Proposed).unwrap();
     let (sa, sb) = (a.bias_sigma(), b.bias_sigma());
     for i in 0..6 {
         assert!(
@@ -76,7 +77,7 @@ fn history_sigma_shrinks_like_inverse_sqrt_t() {
     let mut cfg = s.config(3);
     cfg.record_history = true;
     for m in [Method::Traditional, Method::Proposed] {
-        let r = align(s.stream(3), &cfg, m).unwrap();
+        let r = align(s.stream(3).unwrap(), &cfg, m).unwrap();
         let h = r.history.as_ref().unwrap();
         assert_eq!(h.len(), r.diagnostics.updates);
         assert_eq!(h.len(), 120);
@@ -85,8 +86,12 @@ fn history_sigma_shrinks_like_inverse_sqrt_t() {
     }
 }
 
-fn log(s: &Scenario) -> Vec<Reading> {
-    s.stream(9).collect()
+fn log(s: &Scenario) -> Vec<ImuSample> {
+    s.stream(9).unwrap().collect()
+}
+
+fn imu_log(samples: Vec<ImuSample>) -> ImuLog {
+    ImuLog::new(samples, 0.01).unwrap()
 }
 
 #[test]
@@ -131,6 +136,7 @@ fn moving_input_is_refused_or_trimmed() {
             r.gyro += Vector3::new(0.0, 0.0, 0.05); // 3 °/s
         }
     }
+    let l = imu_log(l);
     match align_log(&l, &cfg, Method::Proposed) {
         Err(AlignError::Moving { start, end }) => {
             assert!(
@@ -150,7 +156,7 @@ fn moving_input_is_refused_or_trimmed() {
         r.diagnostics.duration
     );
     // static input passes, flagged static
-    let r = align_log(&log(&s), &cfg, Method::Traditional).unwrap();
+    let r = align_log(&imu_log(log(&s)), &cfg, Method::Traditional).unwrap();
     assert_eq!(r.diagnostics.input_static, Some(true));
 }
 
@@ -164,12 +170,12 @@ fn unknown_heading_sigma_includes_east_gyro_bias() {
     let mut s = short(120.0);
     s.mode = ScenarioMode::UnknownAttitude;
     let cfg = s.config(4);
-    let r = align(s.stream(4), &cfg, Method::Proposed).unwrap();
+    let r = align(s.stream(4).unwrap(), &cfg, Method::Proposed).unwrap();
     let omega = cfg.earth.omega_ie * cfg.position.lat.cos();
     let floor = cfg.priors.gyro_bias / omega;
     let sigma_d = r.attitude.cov[(2, 2)].sqrt();
     assert!(sigma_d >= 0.99 * floor, "σ_D {sigma_d} < {floor}");
-    let e = r.attitude.error_against(&s.truth_c_b_n());
+    let e = r.attitude.error_against(&s.truth());
     assert!(e[2].abs() > 0.05, "heading error {} should be large", e[2]);
     assert!(
         e[2].abs() < 3.0 * sigma_d,
@@ -187,14 +193,14 @@ fn unknown_heading_sigma_includes_east_gyro_bias() {
 /// for rounding).
 #[test]
 fn unknown_bias_sigma_never_exceeds_prior() {
-    use taraz_align::units::{DEG_PER_H, UG};
-    let mut s = short(60.0).with_grade(taraz_imu::Grade::ConsumerMems);
+    use taraz_imu::units::{DEG_PER_H, MICRO_G as UG};
+    let mut s = short(60.0).with_grade(taraz_imu::Grade::ConsumerMems).unwrap();
     s.mode = ScenarioMode::UnknownAttitude;
     s.priors.gyro_bias = 1.0 * DEG_PER_H;
     s.priors.accel_bias = 100.0 * UG;
     let cfg = s.config(6);
     assert_eq!(cfg.priors.gyro_bias, 1.0 * DEG_PER_H);
-    let r = align(s.stream(6), &cfg, Method::Proposed).unwrap();
+    let r = align(s.stream(6).unwrap(), &cfg, Method::Proposed).unwrap();
     let sig = r.bias_sigma();
     let prior = [
         cfg.priors.accel_bias,
@@ -221,7 +227,7 @@ fn unknown_bias_sigma_never_exceeds_prior() {
 /// and it adds only noise-level σ (≪ σ_ref on tactical data).
 #[test]
 fn known_attitude_sigma_includes_reference_error() {
-    use taraz_align::units::DEG;
+    use taraz_imu::units::DEG;
     let mut s = short(120.0);
     let sigma_ref = 0.01 * DEG;
     s.mode = ScenarioMode::KnownAttitude {
@@ -229,8 +235,8 @@ fn known_attitude_sigma_includes_reference_error() {
         offset: Vector3::zeros(),
     };
     let cfg = s.config(8);
-    let p = align(s.stream(8), &cfg, Method::Proposed).unwrap();
-    let t = align(s.stream(8), &cfg, Method::Traditional).unwrap();
+    let p = align(s.stream(8).unwrap(), &cfg, Method::Proposed).unwrap();
+    let t = align(s.stream(8).unwrap(), &cfg, Method::Traditional).unwrap();
     for i in 0..2 {
         let sp = p.attitude.cov[(i, i)].sqrt();
         let st = t.attitude.cov[(i, i)].sqrt();
