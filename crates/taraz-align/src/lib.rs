@@ -19,8 +19,9 @@
 //! * [`Aligner`] — the one interface; [`Method::build`] the one place that builds by
 //!   method; [`align`], [`align_methods`], [`align_both`] run any of them over a stream,
 //!   [`align_log`] also runs `taraz_imu`'s static detector and refuses (or trims) motion.
-//! * [`scenario`] — the paper's scenario (simulated by `taraz_imu::sim`) and the
-//!   Monte-Carlo statistics of the reproduction.
+//!
+//! The paper's scenario and the Monte-Carlo statistics of the reproduction live in the
+//! `taraz-scenario` crate (it needs the simulator; this crate does not).
 //!
 //! Conventions: NED / FRD, C_b^n body→nav, measured = true + bias + noise, SI units
 //! inside (µg, °/h, arcsec only in `taraz_imu::units` and at the edges), attitude error
@@ -39,7 +40,6 @@ pub mod error;
 pub mod proposed;
 pub mod result;
 mod rot;
-pub mod scenario;
 pub mod traditional;
 
 pub use aligner::{Aligner, Method};

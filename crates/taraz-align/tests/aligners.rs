@@ -1,7 +1,7 @@
 //! Aligner behaviour on short simulated runs (numerics, input checks).
 
 use nalgebra::Vector3;
-use taraz_align::scenario::{Scenario, ScenarioMode};
+use taraz_scenario::{Scenario, ScenarioMode};
 use taraz_align::{align, align_log, AlignError, BiasCovModel, Method, MotionPolicy};
 use taraz_imu::{ImuLog, ImuSample};
 

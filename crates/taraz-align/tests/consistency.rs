@@ -4,7 +4,7 @@
 //! the chain (bias compensation, C_n^b g^n of eq. 23, an injection sign) fails it by
 //! orders of magnitude while an honest run fails it with probability ≈ 1e-4 per check.
 
-use taraz_align::scenario::{Scenario, ScenarioMode};
+use taraz_scenario::{Scenario, ScenarioMode};
 use taraz_align::{align_both, AlignResult};
 use taraz_filter::chi2_quantile;
 

@@ -19,6 +19,7 @@ pub mod detect;
 pub mod error;
 pub mod io;
 pub mod sample;
+#[cfg(feature = "sim")]
 pub mod sim;
 pub mod spec;
 pub mod validate;

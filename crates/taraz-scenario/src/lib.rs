@@ -1,4 +1,5 @@
-//! The paper's simulation scenario and the statistics of the reproduction.
+//! Simulated alignment scenarios and their Monte-Carlo statistics: the paper's scenario
+//! (simulated by `taraz_imu::sim`) and the statistics of the reproduction.
 //!
 //! The paper gives no site, attitude, rate, duration or noise; the project fixes them
 //! (docs/paper-reproduction.md): latitude 34.35° N, longitude 58.68° E, height 1000 m,
@@ -8,6 +9,8 @@
 //! 0.05 m/s/√h). Biases are constant and the noise white, as the paper's method assumes
 //! (the grade presets' bias instability is not simulated).
 
+#![warn(missing_docs)]
+
 use nalgebra::{Matrix3, Vector3};
 use taraz_earth::{Earth, Geodetic};
 use taraz_imu::sim::{reference_attitude, Scenario as ImuScenario, SimIter};
@@ -16,9 +19,7 @@ use taraz_imu::{Grade, ImuErrorSpec};
 use taraz_sins::error_model::ImuNoise;
 use taraz_sins::Attitude;
 
-use crate::config::{AlignConfig, Mode, Priors};
-use crate::error::AlignError;
-use crate::result::AlignResult;
+use taraz_align::{AlignConfig, AlignError, AlignResult, Mode, Priors};
 
 /// Published values of the paper's Table 2 (traditional) and Table 3 (proposed):
 /// (gyro °/h, accelerometer µg), body x, y, z.
@@ -204,7 +205,7 @@ impl Scenario {
 
     /// One run of both aligners with a given configuration.
     pub fn run_with(&self, seed: u64, cfg: &AlignConfig) -> Result<RunOutcome, AlignError> {
-        let (traditional, proposed) = crate::align_both(self.stream(seed)?, cfg)?;
+        let (traditional, proposed) = taraz_align::align_both(self.stream(seed)?, cfg)?;
         let truth = self.truth();
         Ok(RunOutcome {
             traditional: MethodOutcome::new(traditional, &truth, &self.accel_bias, &self.gyro_bias),
