@@ -345,12 +345,83 @@ fn invalid_inputs_are_errors() {
     ));
 }
 
+/// Rounding bound of the closed-form stationary checks, in units of `ε = f64::EPSILON`
+/// (= 2u) times the magnitude of the vector involved (|g| for f and v̇, Ω for ω and Ċ).
+///
+/// Longest chain of roundings on O(|g|) (resp. O(Ω)) quantities, first-order bound
+/// `γ_n = n u` (Higham §3.1): the unit quaternion's norm deviation (2u, ×2 as the rotation
+/// scales by |q|²: 4u); nalgebra's rotation `v + w t + q_v × t`, `t = 2 q_v × v` (two
+/// cross products and two sums: 8u); the DCM from the quaternion (entries `1 − 2(y² + z²)`
+/// etc., 4u each) applied in a 3-term dot product (3 · 4u + 3u); the final sum with `g^n`
+/// or `ω_in^n` (1u) — 4 + 8 + 15 + 1 = 28u → 14 ε; the norms (sqrt of a sum of squares:
+/// ≤ 2u) stay within that. The previous fixed 1e-14 (≈ 4.6 ε|g|) was below this and failed
+/// at 4.9 ε|g| (|v̇| = 1.066e-14); a scan of 4·10⁵ random positions and attitudes (both
+/// ellipsoids) found at most 6.6 ε|g| for v̇, 5.7 ε|g| for |f| − g, 5.9 εΩ for |ω| − Ω and
+/// 4.2 εΩ for Ċ, all below 14 ε.
+const STATIONARY_ROUNDING_EPS: f64 = 14.0;
+
+/// Ideal stationary outputs have norms g and Ω and make eq. 3-5 vanish, to rounding.
+fn stationary_closed_form(earth: &Earth, pos: &Geodetic, att: &Attitude) -> Result<(), String> {
+    let (f, w) = stationary_sensor_outputs(earth, pos, att);
+    let g = earth.gravity(pos.lat, pos.height);
+    let tol_g = STATIONARY_ROUNDING_EPS * f64::EPSILON * g;
+    let tol_w = STATIONARY_ROUNDING_EPS * f64::EPSILON * earth.omega_ie;
+    let rates = nav_rates(earth, pos, &Vector3::zeros(), &att.c_b_n(), &f, &w);
+    let checks = [
+        ("|ω| − Ω", (w.norm() - earth.omega_ie).abs(), tol_w),
+        ("|f| − g", (f.norm() - g).abs(), tol_g),
+        ("|v̇|", rates.v_dot.amax(), tol_g),
+        ("|Ċ|", rates.c_b_n_dot.amax(), tol_w),
+    ];
+    for (what, value, tol) in checks {
+        if value > tol {
+            return Err(format!(
+                "{what} = {value:e} > {tol:e} at {pos:?}, {:?}",
+                att.euler()
+            ));
+        }
+    }
+    Ok(())
+}
+
+/// Regression: the case that failed the former fixed bound (|v̇| = 1.066e-14 > 1e-14), at
+/// lat 0, h 41.3 m, Euler (−2.322, 0.603, 2.769) as reported (rounded to the printed digits,
+/// so this exact input rounds differently; the bound covers the reported value too).
+#[test]
+fn stationary_regression_lat0_h41() {
+    let earth = Earth::default();
+    let pos = Geodetic {
+        lat: 0.0,
+        lon: 0.0,
+        height: 41.3,
+    };
+    let att = Attitude::from_euler(-2.322, 0.603, 2.769);
+    stationary_closed_form(&earth, &pos, &att).unwrap();
+    let g = earth.gravity(0.0, 41.3);
+    assert!(1.066e-14 <= STATIONARY_ROUNDING_EPS * f64::EPSILON * g);
+    for paper in [false, true] {
+        let earth = if paper {
+            Earth::paper()
+        } else {
+            Earth::default()
+        };
+        for lon in [-3.0, 0.0, 3.0] {
+            let pos = Geodetic {
+                lat: 0.0,
+                lon,
+                height: 41.3,
+            };
+            stationary_closed_form(&earth, &pos, &att).unwrap();
+        }
+    }
+}
+
 proptest! {
     #![proptest_config(ProptestConfig::with_cases(12))]
 
     /// Anywhere (|L| ≤ 80°) and in any attitude, ideal stationary outputs make the
-    /// continuous equations vanish and the discrete integrator hold still for 600 s at
-    /// 10 Hz. Bounds: rounding only. v̇ ~ ulp(10) ≈ 2e-15. The attitude picks up ~1e-16 rad
+    /// continuous equations vanish (bounds: [`stationary_closed_form`]) and the discrete
+    /// integrator hold still for 600 s at 10 Hz. The attitude picks up ~1e-16 rad
     /// of rounding per step (≈ 1e-15 t rad), so the horizontal error grows like
     /// g · 1e-15 · t³/6 ≈ 4e-7 m after 600 s (a few times that for unlucky rounding):
     /// bounds 2e-5 m, 1e-7 m/s, 1e-11 rad.
@@ -364,11 +435,9 @@ proptest! {
         let pos = Geodetic { lat, lon, height: h };
         let att = Attitude::from_euler(r, p, y);
         let (f, w) = stationary_sensor_outputs(&earth, &pos, &att);
-        prop_assert!((w.norm() - earth.omega_ie).abs() < 1e-19);
-        prop_assert!((f.norm() - earth.gravity(lat, h)).abs() < 1e-14);
-        let rates = nav_rates(&earth, &pos, &Vector3::zeros(), &att.c_b_n(), &f, &w);
-        prop_assert!(rates.v_dot.amax() < 1e-14);
-        prop_assert!(rates.c_b_n_dot.amax() < 1e-19);
+        if let Err(e) = stationary_closed_form(&earth, &pos, &att) {
+            return Err(TestCaseError::fail(e));
+        }
         let sd = Strapdown::new(earth);
         let mut s = NavState::at_rest(pos, att);
         let inc = Increments::from_rates(&f, &w, 0.1);
