@@ -326,10 +326,11 @@ fn mutation_of_any_single_entry_is_detected() {
 }
 
 /// The tolerance is not loose: at the busy flight point every nonzero entry of F15 is
-/// resolved to better than 1% (most to ~1e-6), so a wrong or missing term larger than
-/// 1% of its entry fails `f15_matches_finite_differences`.
+/// resolved to better than 5e-4 relative (most to ~1e-6; the weakest, `F_er(2,2)` =
+/// `F15[(7, 1)]`, to ≈ 5e-5 thanks to the Richardson δL column), so a wrong or missing
+/// term larger than 5e-4 of its entry fails `f15_matches_finite_differences`.
 #[test]
-fn tolerance_resolves_every_nonzero_entry_to_one_percent() {
+fn tolerance_resolves_every_nonzero_entry_to_5e_4() {
     let earth = Earth::default();
     let t = busy_point();
     let a = analytic15(&earth, &t);
@@ -341,7 +342,7 @@ fn tolerance_resolves_every_nonzero_entry_to_one_percent() {
             if a[(i, j)] != 0.0 {
                 count += 1;
                 assert!(
-                    tol[(i, j)] < 1e-2 * a[(i, j)].abs(),
+                    tol[(i, j)] + (a[(i, j)] - n[(i, j)]).abs() < 5e-4 * a[(i, j)].abs(),
                     "({i},{j}): a = {:e}, tol = {:e}",
                     a[(i, j)],
                     tol[(i, j)]
@@ -351,6 +352,27 @@ fn tolerance_resolves_every_nonzero_entry_to_one_percent() {
     }
     // 9 structural blocks: F_rr 4, F_rv 3, F_vr 6, F_vv 8, f×, C, F_er 6, F_ev 3, ω×, C
     assert!(count >= 55, "only {count} nonzero entries");
+}
+
+/// `F_er(2,2) = v_N M′/(M+h)²` (`F15[(7, 1)]`, the δL → ε_E term), mutated by 5e-4 of
+/// itself, fails the comparison at the busy point (it survived at the former 0.28 %
+/// resolution).
+#[test]
+fn f_er_22_mutated_by_5e_4_is_detected() {
+    let earth = Earth::default();
+    let t = busy_point();
+    let a = analytic15(&earth, &t);
+    let n = fd15(&earth, &t);
+    let (s, h) = (row_scales15(&earth, &t), steps15());
+    assert!(violations(&a, &n, &s, &h).is_empty());
+    let lt = LocalTerms::new(&earth, &t.pos);
+    assert_eq!(a[(7, 1)], lt.f_er(&t.v_n)[(1, 1)]);
+    for sign in [1.0, -1.0] {
+        let mut m = a;
+        m[(7, 1)] *= 1.0 + sign * 5e-4;
+        let v = violations(&m, &n, &s, &h);
+        assert!(v.len() == 1 && (v[0].0, v[0].1) == (7, 1), "{v:?}");
+    }
 }
 
 // ---------------------------------------------------------------------------------------

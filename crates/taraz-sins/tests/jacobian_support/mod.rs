@@ -24,6 +24,21 @@
 //!   `|A − N|/tol` is 0.048, worst near |L| = 85°.)
 //!
 //! Tolerance on entry (i, j): `tol_ij = K ε_mach S_i / h_j + RTOL · max(|A_ij|, |N_ij|)`.
+//!
+//! # The latitude column: Richardson extrapolation
+//!
+//! With the step above the δL column's rounding term `K ε S_att / h` (≈ 9e-10 s⁻¹ at the busy
+//! point, `S_att ≈ 0.38 rad/s` because ε̇ is built from `ω_ib`) resolves the small
+//! `F_er(2,2) = v_N M′/(M+h)²` (≈ 3e-7) only to 0.28 %. That column is therefore computed
+//! by Richardson extrapolation of two central differences with the larger steps
+//! `H_L = 1e-3 rad` and `H_L/2`: `R = (4 D(H/2) − D(H))/3 = f′ − H⁴ f⁽⁵⁾/480 + …`.
+//! * Rounding: `(4/3)·2 + 1/3 = 3` times that of `D(H)`, i.e. the model's step for this
+//!   column is the effective `h_L = H_L/3` ([`steps15`]): 164× less rounding than before,
+//!   `F_er(2,2)` resolved to ≈ 5e-5.
+//! * Truncation: the rates depend on L̂ through `tan L̂`, `sec L̂`, the radii and gravity;
+//!   near the pole `tan L ≈ 1/d`, `d = π/2 − L`, so `|f⁽⁵⁾/f′| ≈ 5!/d⁴` = 2.1e6 at
+//!   |L| = 85° and the relative error is `H⁴·2.1e6/480 ≈ 4.4e-9`, 23× below `RTOL`.
+//!   (Plain central differences with `H_L` would leave `H² |f‴/f′|/6 ≈ H²/d² ≈ 1.3e-4`.)
 
 #![allow(dead_code)]
 
@@ -46,9 +61,15 @@ pub fn scales15() -> SVector<f64, 15> {
     ])
 }
 
-/// Steps actually used by `numeric_jacobian` at x = 0.
+/// Richardson base step `H_L` (rad) of the δL column (see module docs).
+pub const LAT_RICHARDSON_STEP: f64 = 1e-3;
+
+/// Effective steps of the rounding model: those `numeric_jacobian` uses at x = 0, and
+/// `H_L/3` for the Richardson-extrapolated δL column.
 pub fn steps15() -> SVector<f64, 15> {
-    scales15() * f64::EPSILON.cbrt()
+    let mut h = scales15() * f64::EPSILON.cbrt();
+    h[1] = LAT_RICHARDSON_STEP / 3.0;
+    h
 }
 
 /// Exact nonlinear error rates as a function of the 15-vector
@@ -73,7 +94,17 @@ pub fn rates15(earth: &Earth, truth: &TruePoint, x: &SVector<f64, 15>) -> SVecto
 
 /// Central-difference Jacobian (15×15) of [`rates15`] at zero error.
 pub fn fd15(earth: &Earth, truth: &TruePoint) -> SMatrix<f64, 15, 15> {
-    numeric_jacobian(|x| rates15(earth, truth, x), &SVector::zeros(), &scales15())
+    let f = |x: &SVector<f64, 15>| rates15(earth, truth, x);
+    let mut j = numeric_jacobian(f, &SVector::zeros(), &scales15());
+    // δL column: Richardson extrapolation of central differences (module docs).
+    let central = |h: f64| {
+        let mut e = SVector::<f64, 15>::zeros();
+        e[1] = h;
+        (f(&e) - f(&(-e))) / (2.0 * h)
+    };
+    let h = LAT_RICHARDSON_STEP;
+    j.set_column(1, &((4.0 * central(0.5 * h) - central(h)) / 3.0));
+    j
 }
 
 /// Row scales `S_i` of the rounding model (see module docs).
