@@ -138,3 +138,63 @@ fn sins6_predict_step_equals_dense_and_drops_the_control() {
     use taraz_filter::ProcessModel;
     assert_eq!(m.propagate(&x, &u, 1.0), phi * x + gamma * u);
 }
+
+/// Van Loan straight from the filter crate leaves rounding artefacts (1e-21 … 4e-16) in the
+/// exactly-zero bias rows at the paper's rest point (with bias random walks);
+/// `Sins15::discrete` returns the exact `[0 I]` so that the hook takes the block kernel.
+#[test]
+fn sins15_discrete_has_exact_bias_rows_for_the_kernel() {
+    use taraz_filter::van_loan;
+    use taraz_sins::error_model::sparse::{propagate_covariance_15, Transition15};
+    let earth = Earth::default();
+    let pos = Geodetic::from_degrees(34.35, 58.68, 1000.0);
+    let att = Attitude::from_euler_degrees(1.0, -2.0, 30.0);
+    let (f_b, _) = stationary_sensor_outputs(&earth, &pos, &att);
+    let op = OperatingPoint {
+        pos,
+        v_n: Vector3::zeros(),
+        c_b_n: att.c_b_n(),
+        f_b,
+    };
+    let noise = ImuNoise::isotropic(0.05 / 60.0, 0.05_f64.to_radians() / 60.0, 1e-6, 1e-8).unwrap();
+    let m = Sins15::new(earth, noise, op);
+    let (f, g, q) = m.continuous();
+    let raw = van_loan(&f, &g, &q, 1.0).unwrap();
+    assert!(
+        Transition15::from_dense(&raw.phi).is_err(),
+        "fixture should show the artefacts"
+    );
+    let u = SVector::<f64, 0>::zeros();
+    let own = m.discrete(&SVector::zeros(), &u, 1.0).unwrap();
+    let t = Transition15::from_dense(&own.phi).unwrap();
+    assert_eq!(t.nav_rows, raw.phi.fixed_rows::<9>(0).into_owned());
+    assert_eq!(own.qd, raw.qd);
+    let scale = SVector::<f64, 15>::from_column_slice(&[
+        1.9e-8, 1.6e-8, 0.1, 0.01, 0.01, 0.01, 1e-3, 1e-3, 1e-3, 0.0196, 0.0196, 0.0196, 4.8e-5,
+        4.8e-5, 4.8e-5,
+    ]);
+    let p = spd(&scale);
+    // The raw step's artefacts (up to ~4e-16 in the gyro-bias row) are at the level of Van
+    // Loan's own rounding, not below it, so the hook takes the dense path there — still
+    // equal to dense; Sins15's own (projected) step takes the kernel.
+    within_rounding(
+        &m.propagate_covariance(&p, &raw),
+        &dense_covariance(&p, &raw),
+        &p,
+        &raw,
+    )
+    .unwrap();
+    let hooked = m.propagate_covariance(&p, &own);
+    assert_eq!(hooked, propagate_covariance_15(&p, &t, &own.qd));
+    within_rounding(&hooked, &dense_covariance(&p, &own), &p, &own).unwrap();
+    // artefacts far below rounding are accepted by the kernel
+    let mut tiny = own;
+    tiny.phi[(12, 1)] = 1e-30;
+    assert!(Transition15::from_dense(&tiny.phi).is_err());
+    assert_eq!(Transition15::from_dense_for(&tiny.phi, &p), Ok(t));
+    // a real bias dynamics entry is not accepted
+    let mut bad = raw;
+    bad.phi[(12, 1)] = 1e-3;
+    assert!(Transition15::from_dense_for(&bad.phi, &p).is_err());
+    assert_eq!(m.propagate_covariance(&p, &bad), dense_covariance(&p, &bad));
+}

@@ -7,7 +7,7 @@ use taraz_filter::{
     ProcessModel,
 };
 
-use super::models::{b6, g15, g6, ErrorBlocks, Matrix6};
+use super::models::{b6, g15, g6, ErrorBlocks, Matrix6, IDX_BA};
 use super::sparse::{propagate_covariance_15, propagate_covariance_6, Transition15};
 use super::ImuNoise;
 
@@ -112,6 +112,29 @@ impl ProcessJacobian<15, 12> for Sins15 {
         self.method
     }
 
+    /// The discretised `(Φ, Q_d)` with the bias rows of `Φ` set to their exact value
+    /// `[0 I]` (constant biases, eq. 15: every power of `F` has zero bias rows). Van Loan's
+    /// Padé solve can leave ~1e-21 rounding artefacts there, which would otherwise keep the
+    /// block kernel from being used.
+    fn discrete(
+        &self,
+        x: &SVector<f64, 15>,
+        u: &SVector<f64, 0>,
+        dt: f64,
+    ) -> taraz_filter::Result<DiscreteModel<15>> {
+        let (f, g, q) = match self.linearize(x, u, dt) {
+            Linearization::Continuous { f, g, q } => (f, g, q),
+            Linearization::Discrete(d) => return Ok(d),
+        };
+        let mut d = discretize(&f, &g, &q, dt, self.method)?;
+        for row in IDX_BA..15 {
+            for col in 0..15 {
+                d.phi[(row, col)] = if row == col { 1.0 } else { 0.0 };
+            }
+        }
+        Ok(d)
+    }
+
     /// `Φ δx` with the step's `Φ` (no second discretisation).
     fn propagate_with(
         &self,
@@ -124,14 +147,15 @@ impl ProcessJacobian<15, 12> for Sins15 {
     }
 
     /// The block kernel [`propagate_covariance_15`] (skips the `[0 I]` bias rows of `Φ`,
-    /// ≈ 2× fewer multiply-adds); dense [`dense_covariance`] if `Φ` lacks that structure
-    /// (e.g. a caller-built step with bias dynamics).
+    /// ≈ 2× fewer multiply-adds) when `Φ` has that structure up to rounding artefacts that
+    /// cannot change the result ([`Transition15::from_dense_for`]); dense
+    /// [`dense_covariance`] otherwise (e.g. a caller-built step with bias dynamics).
     fn propagate_covariance(
         &self,
         p: &SMatrix<f64, 15, 15>,
         step: &DiscreteModel<15>,
     ) -> SMatrix<f64, 15, 15> {
-        match Transition15::from_dense(&step.phi) {
+        match Transition15::from_dense_for(&step.phi, p) {
             Ok(t) => propagate_covariance_15(p, &t, &step.qd),
             Err(_) => dense_covariance(p, step),
         }

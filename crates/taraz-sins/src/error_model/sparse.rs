@@ -94,6 +94,50 @@ impl Transition15 {
         })
     }
 
+    /// As [`Self::from_dense`], but also accepts bias rows that deviate from `[0 I]` by
+    /// rounding artefacts too small to matter for the covariance `p` the kernel is about to
+    /// propagate (e.g. ~1e-21 entries that Van Loan's Padé solve leaves in the exactly-zero
+    /// blocks): row `r` is accepted when `Σ_c |Φ_rc − δ_rc| √P_cc ≤ ε √P_rr` (ε =
+    /// `f64::EPSILON`). By Cauchy–Schwarz the terms the kernel then drops from `(Φ P)_rj` are
+    /// at most `ε √(P_rr P_jj)`, the rounding scale of the kept `P_rj`, so the result still
+    /// equals the dense product to rounding. The returned navigation rows are `Φ`'s.
+    pub fn from_dense_for(phi: &Matrix15, p: &Matrix15) -> Result<Self, NotBlockTriangular> {
+        if let Ok(t) = Self::from_dense(phi) {
+            return Ok(t);
+        }
+        for row in IDX_BA..15 {
+            let mut dropped = 0.0;
+            let mut worst = (0, 0.0);
+            for col in 0..15 {
+                let want = if row == col { 1.0 } else { 0.0 };
+                let d = (phi[(row, col)] - want).abs();
+                if !d.is_finite() {
+                    return Err(NotBlockTriangular {
+                        row,
+                        col,
+                        value: phi[(row, col)],
+                    });
+                }
+                dropped += d * p[(col, col)].max(0.0).sqrt();
+                if d > worst.1 {
+                    worst = (col, d);
+                }
+            }
+            let allowed = f64::EPSILON * p[(row, row)].max(0.0).sqrt();
+            if dropped.is_nan() || dropped > allowed {
+                let col = worst.0;
+                return Err(NotBlockTriangular {
+                    row,
+                    col,
+                    value: phi[(row, col)],
+                });
+            }
+        }
+        Ok(Self {
+            nav_rows: phi.fixed_rows::<NAV>(0).into_owned(),
+        })
+    }
+
     /// The dense 15×15 `Φ` (bias rows `[0 I]`).
     pub fn to_dense(&self) -> Matrix15 {
         let mut phi = Matrix15::identity();
