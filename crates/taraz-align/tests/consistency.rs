@@ -4,9 +4,9 @@
 //! the chain (bias compensation, C_n^b g^n of eq. 23, an injection sign) fails it by
 //! orders of magnitude while an honest run fails it with probability ≈ 1e-4 per check.
 
-use taraz_scenario::{Scenario, ScenarioMode};
 use taraz_align::{align_both, AlignResult};
 use taraz_filter::chi2_quantile;
+use taraz_scenario::{Scenario, ScenarioMode};
 
 fn short(duration: f64, mode: ScenarioMode) -> Scenario {
     let mut s = Scenario::paper();
@@ -33,7 +33,9 @@ fn check(name: &str, r: &AlignResult, s: &Scenario) {
         d.nis_mean,
         d.nis_dof
     );
-    let (nees, dim) = r.bias_nees(&s.accel_bias, &s.gyro_bias).expect("observable biases");
+    let (nees, dim) = r
+        .bias_nees(&s.accel_bias, &s.gyro_bias)
+        .expect("observable biases");
     let q = chi2_quantile(1.0 - 1e-4, dim as f64).unwrap();
     assert!(nees < q, "{name}: bias NEES {nees} ≥ {q} ({dim} dof)");
     let (nees, dim) = r
@@ -69,7 +71,9 @@ fn unknown_attitude_runs_are_consistent() {
     for seed in [4, 5] {
         let (t, p) = align_both(s.stream(seed).unwrap(), &s.config(seed)).unwrap();
         for (name, r) in [("traditional", &t), ("proposed", &p)] {
-            let (nees, dim) = r.bias_nees(&s.accel_bias, &s.gyro_bias).expect("observable");
+            let (nees, dim) = r
+                .bias_nees(&s.accel_bias, &s.gyro_bias)
+                .expect("observable");
             let q = chi2_quantile(1.0 - 1e-4, dim as f64).unwrap();
             assert!(nees < q, "{name}: bias NEES {nees} ≥ {q} ({dim} dof)");
             let (nees, dim) = r.attitude.nees(&s.truth(), 1.0).expect("attitude");

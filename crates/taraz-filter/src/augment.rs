@@ -14,7 +14,8 @@
 
 use nalgebra::{SMatrix, SVector};
 
-use crate::discretize::{DiscreteModel, Discretization};
+use crate::discretize::{discretize, DiscreteModel, Discretization};
+use crate::error::Result;
 use crate::filters::Inject;
 use crate::model::{dense_covariance, Linearization, ProcessJacobian, ProcessModel};
 
@@ -129,6 +130,36 @@ where
 
     fn discretization(&self) -> Discretization {
         self.inner.discretization()
+    }
+
+    /// Uncoupled (`C = 0`): `Φ_a = diag(Φ, I)`, `Q_d,a = diag(Q_d, walk dt)` with the inner
+    /// model's own `(Φ, Q_d)` (exact: `F_a` and `Q_a` are block diagonal), so any structure
+    /// the inner discretisation guarantees survives for its covariance hook. Coupled: the
+    /// augmented linearisation, discretised with [`Self::discretization`].
+    fn discrete(
+        &self,
+        x: &SVector<f64, NK>,
+        u: &SVector<f64, U>,
+        dt: f64,
+    ) -> Result<DiscreteModel<NK>> {
+        if !self.uncoupled() {
+            return match self.linearize(x, u, dt) {
+                Linearization::Continuous { f, g, q } => {
+                    discretize(&f, &g, &q, dt, self.discretization())
+                }
+                Linearization::Discrete(d) => Ok(d),
+            };
+        }
+        let top: SVector<f64, N> = x.fixed_rows::<N>(0).into_owned();
+        let d = self.inner.discrete(&top, u, dt)?;
+        let mut phi = SMatrix::<f64, NK, NK>::identity();
+        phi.fixed_view_mut::<N, N>(0, 0).copy_from(&d.phi);
+        let mut qd = SMatrix::<f64, NK, NK>::zeros();
+        qd.fixed_view_mut::<N, N>(0, 0).copy_from(&d.qd);
+        for i in 0..K {
+            qd[(N + i, N + i)] = self.walk[i] * dt;
+        }
+        Ok(DiscreteModel { phi, qd })
     }
 
     /// Inner mean propagation with the inner block of `step`, plus `Γ c` (`Γ` the

@@ -4,7 +4,11 @@
 use taraz_scenario::{method_stats, MethodOutcome, RunOutcome, Scenario};
 
 fn main() -> Result<(), Box<dyn std::error::Error>> {
-    let runs: u64 = std::env::args().nth(1).map(|a| a.parse()).transpose()?.unwrap_or(100);
+    let runs: u64 = std::env::args()
+        .nth(1)
+        .map(|a| a.parse())
+        .transpose()?
+        .unwrap_or(100);
     let s = Scenario::paper();
     let threads = 2u64;
     let outs: Vec<RunOutcome> = std::thread::scope(|sc| {
@@ -26,12 +30,18 @@ fn main() -> Result<(), Box<dyn std::error::Error>> {
     })?;
     let (ba, bg) = s.bounds();
     for (name, pick) in [
-        ("traditional", (|o: &RunOutcome| &o.traditional) as fn(&RunOutcome) -> &MethodOutcome),
+        (
+            "traditional",
+            (|o: &RunOutcome| &o.traditional) as fn(&RunOutcome) -> &MethodOutcome,
+        ),
         ("proposed", |o: &RunOutcome| &o.proposed),
     ] {
         let v: Vec<&MethodOutcome> = outs.iter().map(pick).collect();
         let m = method_stats(&v);
-        let att: Vec<f64> = v.iter().filter_map(|o| o.attitude_nees.map(|x| x.0)).collect();
+        let att: Vec<f64> = v
+            .iter()
+            .filter_map(|o| o.attitude_nees.map(|x| x.0))
+            .collect();
         println!(
             "{name}: accel std/bound {:.3} {:.3} {:.3}, gyro std/bound {:.3} {:.3} {:.3}, NEES {:.3} in [{:.3}, {:.3}], attitude NEES {:.3}",
             m.accel_bias.std[0] / ba, m.accel_bias.std[1] / ba, m.accel_bias.std[2] / ba,
@@ -41,8 +51,14 @@ fn main() -> Result<(), Box<dyn std::error::Error>> {
         );
         println!(
             "  accel mean {:?} µg, gyro mean {:?} °/h, σ {:?}",
-            m.accel_bias.mean.map(|x| x / taraz_imu::units::MICRO_G).as_slice(),
-            m.gyro_bias.mean.map(|x| x / taraz_imu::units::DEG_PER_H).as_slice(),
+            m.accel_bias
+                .mean
+                .map(|x| x / taraz_imu::units::MICRO_G)
+                .as_slice(),
+            m.gyro_bias
+                .mean
+                .map(|x| x / taraz_imu::units::DEG_PER_H)
+                .as_slice(),
             m.mean_sigma
         );
     }

@@ -85,6 +85,9 @@ mod tests {
         // the two rotations cancel exactly; rounding adds a few ulps per step, so the
         // bound is 36 000 steps × 8 ε.
         let drift = c.angle_to(&att);
-        assert!(drift < 36_000.0 * 8.0 * f64::EPSILON, "attitude drift {drift:e}");
+        assert!(
+            drift < 36_000.0 * 8.0 * f64::EPSILON,
+            "attitude drift {drift:e}"
+        );
     }
 }

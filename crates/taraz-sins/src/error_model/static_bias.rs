@@ -51,7 +51,11 @@ impl StaticBiasSampler {
 
     /// `(b_a, b_g) = (f̃ + C_n^b g^n, ω̃ − C_n^b ω_ie^n)` (eq. 23, project sign).
     #[inline]
-    pub fn sample(&self, f_meas: &Vector3<f64>, w_meas: &Vector3<f64>) -> (Vector3<f64>, Vector3<f64>) {
+    pub fn sample(
+        &self,
+        f_meas: &Vector3<f64>,
+        w_meas: &Vector3<f64>,
+    ) -> (Vector3<f64>, Vector3<f64>) {
         (f_meas + self.g_b, w_meas - self.w_ie_b)
     }
 }
