@@ -19,7 +19,9 @@
 use nalgebra::{Matrix3, Matrix6, SMatrix, Vector3, Vector6};
 use taraz_filter::{Augmented, AugmentedNominal, ErrorState, UpdateOptions};
 use taraz_sins::error_model::{Sins6, StaticBiasSampler};
-use taraz_sins::{skew, AttitudeNominal, FixedSite, Increments, ReferenceAttitude, ZeroVelocity};
+use taraz_sins::{
+    skew, AttitudeNominal, FixedSite, IncrementBlocks, Increments, ReferenceAttitude, ZeroVelocity,
+};
 
 use crate::aligner::Method;
 use crate::config::{AlignConfig, BiasCovModel, Mode};
@@ -98,8 +100,7 @@ pub struct ProposedModel {
     sampler: StaticBiasSampler,
     step1: BiasMeans,
     duration: f64,
-    nominal_interval: usize,
-    pending: (usize, Increments),
+    blocks: IncrementBlocks,
     velocity: ZeroVelocity,
     reference: Option<ReferenceAttitude>,
     ref_sigma: f64,
@@ -111,14 +112,6 @@ pub struct ProposedModel {
     gravity: f64,
     lat: f64,
     omega_ie: f64,
-}
-
-fn empty_increments() -> Increments {
-    Increments {
-        dtheta: Vector3::zeros(),
-        dv: Vector3::zeros(),
-        dt: 0.0,
-    }
 }
 
 impl ProposedAligner {
@@ -177,8 +170,7 @@ impl ProposedAligner {
             sampler: StaticBiasSampler::new(&cfg.earth, &cfg.position, c_b_n),
             step1: BiasMeans::default(),
             duration: 0.0,
-            nominal_interval: cfg.nominal_interval,
-            pending: (0, empty_increments()),
+            blocks: IncrementBlocks::new(cfg.nominal_interval),
             velocity: ZeroVelocity {
                 sigma_m_s: cfg.velocity_sigma,
             },
@@ -303,8 +295,9 @@ impl ProposedModel {
         j * pu * j.transpose()
     }
 
-    fn advance_nominal(&mut self, nominal: &mut AttitudeNominal) {
-        let (_, sum) = std::mem::replace(&mut self.pending, (0, empty_increments()));
+    /// One [`FixedSite`] step on the summed raw increments, compensated with the current
+    /// step-1 mean U = [b̄_a; b̄_g] (eq. 25's B·U moved into the nominal).
+    fn advance_nominal(&self, nominal: &mut AttitudeNominal, sum: &Increments) {
         let u = self.step1.mean();
         let inc = Increments {
             dtheta: sum.dtheta - u.fixed_rows::<3>(3) * sum.dt,
@@ -342,13 +335,8 @@ impl FineModel<9, 6> for ProposedModel {
             return Ok(());
         }
         self.duration += dt;
-        let (n, sum) = &mut self.pending;
-        sum.dtheta += gyro * dt;
-        sum.dv += accel * dt;
-        sum.dt += dt;
-        *n += 1;
-        if *n == self.nominal_interval {
-            self.advance_nominal(&mut nominal.inner);
+        if let Some(sum) = self.blocks.add(&Increments::from_rates(accel, gyro, dt)) {
+            self.advance_nominal(&mut nominal.inner, &sum);
         }
         Ok(())
     }

@@ -1,6 +1,7 @@
 //! Per-sample cost of the mechanisation: `Strapdown::step_increments` on every sample vs
 //! `SummedStrapdown` with `every = 10` (one step per 10 samples), on a 100-sample chunk of
-//! ideal stationary increments at 100 Hz.
+//! ideal stationary increments at 100 Hz; and the fixed-site step (`FixedSite`, the
+//! proposed aligner's at-rest path) on the same blocks.
 //!
 //! ```text
 //! cargo bench -p taraz-sins --bench strapdown -- --warm-up-time 1 --measurement-time 3
@@ -11,7 +12,8 @@ use std::hint::black_box;
 use criterion::{criterion_group, criterion_main, Criterion, Throughput};
 use taraz_earth::{Earth, Geodetic};
 use taraz_sins::{
-    stationary_sensor_outputs, Attitude, Increments, NavState, Strapdown, SummedStrapdown,
+    stationary_sensor_outputs, Attitude, FixedSite, IncrementBlocks, Increments, NavState,
+    Strapdown, SummedStrapdown,
 };
 
 const CHUNK: usize = 100;
@@ -49,6 +51,20 @@ fn bench(c: &mut Criterion) {
                 }
             }
             s
+        })
+    });
+    // the proposed aligner's path: summed blocks of 10 through the fixed-site step
+    let site = FixedSite::new(&earth, &pos);
+    g.bench_function("fixed_site_every_10", |b| {
+        b.iter(|| {
+            let mut blocks = IncrementBlocks::new(10);
+            let (mut v, mut a) = (s0.v_n, s0.attitude);
+            for _ in 0..CHUNK {
+                if let Some(sum) = blocks.add(&black_box(inc)) {
+                    site.step(&mut v, &mut a, &sum);
+                }
+            }
+            (v, a)
         })
     });
     g.finish();

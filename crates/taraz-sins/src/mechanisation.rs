@@ -330,6 +330,66 @@ fn check_state(s: &NavState) -> Result<(), MechanisationError> {
     }
 }
 
+/// Sums consecutive increments in blocks of `every` samples (`0` is treated as `1`):
+/// `Δθ`, `Δv` and `Δt` add. The at-rest fast paths ([`SummedStrapdown`],
+/// [`crate::FixedSite`] in the aligners) integrate one block at a time.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct IncrementBlocks {
+    /// Samples per block.
+    pub every: usize,
+    sum: Option<Increments>,
+    count: usize,
+}
+
+impl IncrementBlocks {
+    /// Blocks of `every` samples.
+    pub fn new(every: usize) -> Self {
+        Self {
+            every,
+            sum: None,
+            count: 0,
+        }
+    }
+
+    /// Number of samples in the open block.
+    pub fn pending(&self) -> usize {
+        self.count
+    }
+
+    /// The open block with `inc` added, without changing `self`.
+    fn added(&self, inc: &Increments) -> Increments {
+        match self.sum {
+            Some(s) => Increments {
+                dtheta: s.dtheta + inc.dtheta,
+                dv: s.dv + inc.dv,
+                dt: s.dt + inc.dt,
+            },
+            None => *inc,
+        }
+    }
+
+    /// Adds one sample; returns the completed block when this sample completes it.
+    #[inline]
+    pub fn add(&mut self, inc: &Increments) -> Option<Increments> {
+        let sum = self.added(inc);
+        if self.count + 1 < self.every.max(1) {
+            self.sum = Some(sum);
+            self.count += 1;
+            None
+        } else {
+            self.sum = None;
+            self.count = 0;
+            Some(sum)
+        }
+    }
+
+    /// Takes the open (partial) block, if any.
+    pub fn take(&mut self) -> Option<Increments> {
+        self.count = 0;
+        self.sum.take()
+    }
+}
+
 /// At-rest fast path: sums the body increments of `every` consecutive samples and takes one
 /// [`Strapdown::step_increments`] on the sum, i.e. the mechanisation runs at `1/every` of
 /// the sample rate.
@@ -359,10 +419,7 @@ fn check_state(s: &NavState) -> Result<(), MechanisationError> {
 pub struct SummedStrapdown {
     /// The integrator the summed blocks go through.
     pub strapdown: Strapdown,
-    /// Samples per block (`0` is treated as `1`).
-    pub every: usize,
-    sum: Option<Increments>,
-    count: usize,
+    blocks: IncrementBlocks,
     prev: Option<Increments>,
 }
 
@@ -371,16 +428,19 @@ impl SummedStrapdown {
     pub fn new(strapdown: Strapdown, every: usize) -> Self {
         Self {
             strapdown,
-            every,
-            sum: None,
-            count: 0,
+            blocks: IncrementBlocks::new(every),
             prev: None,
         }
     }
 
+    /// Samples per block.
+    pub fn every(&self) -> usize {
+        self.blocks.every
+    }
+
     /// Number of samples accumulated in the open block.
     pub fn pending(&self) -> usize {
-        self.count
+        self.blocks.pending()
     }
 
     /// Adds one sample. `state` is the navigation state at the start of the open block (the
@@ -404,40 +464,45 @@ impl SummedStrapdown {
         {
             return Err(MechanisationError::NonFiniteInput);
         }
-        let sum = match self.sum {
-            Some(s) => Increments {
-                dtheta: s.dtheta + inc.dtheta,
-                dv: s.dv + inc.dv,
-                dt: s.dt + inc.dt,
-            },
-            None => *inc,
-        };
-        if self.count + 1 < self.every.max(1) {
-            self.sum = Some(sum);
-            self.count += 1;
+        let before = self.blocks;
+        let Some(sum) = self.blocks.add(inc) else {
             return Ok(None);
-        }
-        let out = self
+        };
+        match self
             .strapdown
-            .step_increments(state, &sum, self.prev.as_ref())?;
-        self.prev = Some(sum);
-        self.sum = None;
-        self.count = 0;
-        Ok(Some(out))
+            .step_increments(state, &sum, self.prev.as_ref())
+        {
+            Ok(out) => {
+                self.prev = Some(sum);
+                Ok(Some(out))
+            }
+            Err(e) => {
+                // leave the block open as it was before this sample
+                self.blocks = before;
+                Err(e)
+            }
+        }
     }
 
     /// Integrates the open (partial) block, if any, from `state`; `None` when no sample is
     /// pending.
     pub fn flush(&mut self, state: &NavState) -> Result<Option<NavState>, MechanisationError> {
-        let Some(sum) = self.sum else {
+        let before = self.blocks;
+        let Some(sum) = self.blocks.take() else {
             return Ok(None);
         };
-        let out = self
+        match self
             .strapdown
-            .step_increments(state, &sum, self.prev.as_ref())?;
-        self.prev = Some(sum);
-        self.sum = None;
-        self.count = 0;
-        Ok(Some(out))
+            .step_increments(state, &sum, self.prev.as_ref())
+        {
+            Ok(out) => {
+                self.prev = Some(sum);
+                Ok(Some(out))
+            }
+            Err(e) => {
+                self.blocks = before;
+                Err(e)
+            }
+        }
     }
 }
