@@ -50,8 +50,8 @@ pub use filters::{Ekf, ErrorMeasurement, ErrorState, Inject, Kf};
 pub use gaussian::{symmetrize, Gaussian};
 pub use jacobian::numeric_jacobian;
 pub use model::{
-    dense_covariance, LinearContinuous, LinearDiscrete, LinearMeasurement, Linearization, MeasurementJacobian,
-    MeasurementModel, ProcessJacobian, ProcessModel,
+    dense_covariance, LinearContinuous, LinearDiscrete, LinearMeasurement, Linearization,
+    MeasurementJacobian, MeasurementModel, ProcessJacobian, ProcessModel,
 };
 pub use smoother::{rts_smooth, RtsSmoother, RtsStep};
 pub use update::{

@@ -103,7 +103,11 @@ fn predict_step_equals_predict_and_discretises_once() {
     let counting = Counting::new(1.0);
     for call in 1..=3 {
         let p = ekf.predict(&s, &counting, &u, dt).unwrap();
-        assert_eq!(counting.linearizations.get(), call, "one discretisation per predict");
+        assert_eq!(
+            counting.linearizations.get(),
+            call,
+            "one discretisation per predict"
+        );
         assert_eq!(p, a);
     }
     let (_, d) = ekf.predict_with_transition(&s, &counting, &u, dt).unwrap();
@@ -126,7 +130,9 @@ fn covariance_hook_is_used() {
     let step = oscillator().discrete(&s.mean, &u, dt).unwrap();
     let want = dense_covariance(&s.cov, &step) * 3.0;
 
-    let p = Ekf::default().predict_step(&s, &model, &u, dt, &step).unwrap();
+    let p = Ekf::default()
+        .predict_step(&s, &model, &u, dt, &step)
+        .unwrap();
     assert_eq!(p.cov, want);
     assert_eq!(model.hook_calls.get(), 1);
     let p = Ekf::default().predict(&s, &model, &u, dt).unwrap();
@@ -144,7 +150,11 @@ fn covariance_hook_is_used() {
     assert_eq!(model.hook_calls.get(), 3);
     assert_eq!(next.error.cov, want);
     assert_eq!(next.error.mean, step.phi * s.mean);
-    assert_eq!(model.linearizations.get(), 1, "only Ekf::predict discretised");
+    assert_eq!(
+        model.linearizations.get(),
+        1,
+        "only Ekf::predict discretised"
+    );
 }
 
 /// Coupling C (2×2) and random walks of the two extra states (one constant).
@@ -215,8 +225,12 @@ fn augmented_propagate_with_is_phi_a_x() {
         epsilon = 1e-15
     );
     // Discrete inner model: Φ_a = [[Φ, Φ C dt], [0, I]].
-    let inner = LinearDiscrete::new(Matrix2::new(1.0, 0.1, -0.4, 0.88), Matrix2::identity() * 1e-4);
-    let aug_d: Augmented<_, 2, 2, 2, 4> = Augmented::new(inner, coupling(), Vector2::new(1e-3, 0.0));
+    let inner = LinearDiscrete::new(
+        Matrix2::new(1.0, 0.1, -0.4, 0.88),
+        Matrix2::identity() * 1e-4,
+    );
+    let aug_d: Augmented<_, 2, 2, 2, 4> =
+        Augmented::new(inner, coupling(), Vector2::new(1e-3, 0.0));
     let dt = 0.1;
     let step = aug_d.discrete(&x, &u, dt).unwrap();
     let mut want_phi = Matrix4::identity();
@@ -367,7 +381,10 @@ fn update_with_equals_update() {
     let mut es = ErrorState::new(nominal.clone(), spd::<2>(6)).unwrap();
     es.error.mean = Vector2::new(0.2, -0.1);
     let fix = PositionFix { z: 2.5 };
-    for o in [UpdateOptions::default(), UpdateOptions::default().sequential()] {
+    for o in [
+        UpdateOptions::default(),
+        UpdateOptions::default().sequential(),
+    ] {
         let (a, ra) = es.update_with(&fix, &o).unwrap();
         let (b, rb) = es
             .update(
