@@ -22,6 +22,8 @@
 //!   [`AugmentedNominal`] keeps their estimates in the filter.
 //! * Discretisation: [`van_loan`] (exact) and [`series`] (first/second order).
 //! * Consistency: [`nees`], [`nis`], [`nees_band`], [`chi2_quantile`], [`chi2_cdf`].
+//! * Observability of an LTI pair `(F, H)`: [`observability()`] (Krylov rank, unobservable
+//!   directions, degree of observability), [`describe`] (a direction as named states).
 //! * Smoothing: [`RtsSmoother`]. Testing aid: [`numeric_jacobian`].
 //!
 //! All steps are pure functions: they borrow the state and return a new one, so an
@@ -38,6 +40,7 @@ mod filters;
 mod gaussian;
 mod jacobian;
 mod model;
+mod observability;
 mod smoother;
 mod update;
 
@@ -53,6 +56,7 @@ pub use model::{
     dense_covariance, LinearContinuous, LinearDiscrete, LinearMeasurement, Linearization,
     MeasurementJacobian, MeasurementModel, ProcessJacobian, ProcessModel,
 };
+pub use observability::{describe, observability, Observability, RANK_TOL};
 pub use smoother::{rts_smooth, RtsSmoother, RtsStep};
 pub use update::{
     predict_discrete, update_linear, update_scalar_sparse, update_with_gain,

@@ -13,6 +13,7 @@ pub mod attitude;
 pub mod error_model;
 pub mod mechanisation;
 pub mod nav;
+pub mod observability;
 
 use nalgebra::{Matrix3, Vector3};
 
