@@ -44,8 +44,7 @@ fn double_integrator_velocity_only() {
 }
 
 /// Position, velocity and a constant bias b with z = p + b: p and b cannot be told
-/// apart, the unobservable direction is (p − b)/√2; rank 2 of 3. With a scale
-/// x = D x_s the same direction appears in scaled coordinates (D v_s ∝ (1, 0, −1)).
+/// apart, the unobservable direction is (p − b)/√2; rank 2 of 3.
 #[test]
 fn known_unobservable_combination() {
     let f = m(3, 3, &[0.0, 1.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0]);
@@ -70,12 +69,45 @@ fn known_unobservable_combination() {
     for b in &o.observable {
         assert!(b.dot(v).abs() < 1e-14);
     }
+}
 
-    let d = DVector::from_vec(vec![1.0, 1.0, 100.0]);
+/// Scaled coordinates x = D x_s: ȧ = b + c, b and c constant, z = a. Only b + c is seen,
+/// the unobservable direction is (0, 1, −1); in scaled coordinates with D = diag(1, 1, 10)
+/// it must read D v_s ∝ (0, 1, −1), i.e. v_s ∝ (0, 1, −0.1) (an analysis that scaled H
+/// but not F would report v_s ∝ (0, 1, −1)). Rank and degree-0 states do not change.
+#[test]
+fn scaled_coordinates() {
+    let f = m(3, 3, &[0.0, 1.0, 1.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0]);
+    let h = m(1, 3, &[1.0, 0.0, 0.0]);
+    let o = observability(&f, &h, None).unwrap();
+    assert_eq!(o.rank, 2);
+    let v = &o.unobservable[0];
+    assert!(v[0].abs() < 1e-15 && (v[1] + v[2]).abs() < 1e-15, "{v}");
+    let d = DVector::from_vec(vec![1.0, 1.0, 10.0]);
     let o = observability(&f, &h, Some(&d)).unwrap();
     assert_eq!(o.rank, 2);
     let u = d.component_mul(&o.unobservable[0]);
-    assert!((u[0] + u[2]).abs() < 1e-12 * u.amax() && u[1].abs() < 1e-12 * u.amax());
+    assert!(
+        u[0].abs() < 1e-14 && (u[1] + u[2]).abs() < 1e-14 * u.amax(),
+        "{u}"
+    );
+    assert_eq!(
+        (o.degree[0] > 0.0, o.degree[1], o.degree[2]),
+        (true, 0.0, 0.0)
+    );
+}
+
+/// Measurement rows are normalised: the units of a measurement (here the second
+/// component in mm instead of m) do not change the degree of observability; both
+/// directly measured states of a static system have degree 1 (to rounding).
+#[test]
+fn measurement_units_do_not_matter() {
+    let f = DMatrix::zeros(2, 2);
+    let o = observability(&f, &m(2, 2, &[1.0, 0.0, 0.0, 1000.0]), None).unwrap();
+    assert_eq!(o.rank, 2);
+    for d in &o.degree {
+        assert!((d - 1.0).abs() < 1e-14, "{d}");
+    }
 }
 
 /// The rank test is relative to each Krylov row's own norm: two measurements of a
@@ -102,9 +134,10 @@ fn rank_tolerance_is_relative() {
     assert!(o.unobservable[0][1].abs() > 1.0 - 1e-12);
     assert_eq!(o.degree[1], 0.0);
     assert!((o.degree[0] - 1.0).abs() < 1e-12);
-    // Scaling F does not change the rank (relative test): a tiny coupling ε is observable.
+    // The test is relative to the Krylov row, not absolute: a coupling of 1e-12 (far
+    // below RANK_TOL in absolute terms) still makes the velocity observable.
     let o = observability(
-        &m(2, 2, &[0.0, 1e-9, 0.0, 0.0]),
+        &m(2, 2, &[0.0, 1e-12, 0.0, 0.0]),
         &m(1, 2, &[1.0, 0.0]),
         None,
     )
