@@ -176,54 +176,18 @@ impl StaticReport {
     }
 }
 
-/// Standard-normal upper quantile z with P(Z > z) = p (Acklam-style rational
-/// approximation refined by one Newton step; |error| < 1e-9 for 1e-15 < p < 0.5).
-fn z_upper(p: f64) -> f64 {
-    let p = p.clamp(1e-300, 0.5);
-    // Initial guess from the tail asymptotics, then Newton on the complementary error.
-    let t = (-2.0 * p.ln()).sqrt();
-    let mut z = t
-        - (2.515517 + 0.802853 * t + 0.010328 * t * t)
-            / (1.0 + 1.432788 * t + 0.189269 * t * t + 0.001308 * t * t * t);
-    for _ in 0..3 {
-        let q = 0.5 * erfc(z / std::f64::consts::SQRT_2);
-        let pdf = (-0.5 * z * z).exp() / (2.0 * std::f64::consts::PI).sqrt();
-        if pdf > 0.0 {
-            z += (q - p) / pdf;
-        }
-    }
-    z
+/// Upper χ² quantile: the `x` with `Pr[X > x] = p` for `X ~ χ²(ν)`, from
+/// [`taraz_filter::chi2_quantile`] (Newton-refined, relative 1e-14). `p` is a validated
+/// false-alarm probability in (0, 0.5) and `ν ≥ 3` (windows have at least 2 samples);
+/// an error here is reported against `false_alarm`.
+fn chi2_upper(nu: f64, p: f64) -> Result<f64, ImuError> {
+    taraz_filter::chi2_quantile(1.0 - p, nu)
+        .map_err(|_| ImuError::param("false_alarm", p, "a probability in (0, 0.5)"))
 }
 
-/// Complementary error function (W. J. Cody-style rational fit via erfc = 1 − erf for
-/// small x and a continued-fraction-free Chebyshev fit; relative error < 1.2e-7).
-fn erfc(x: f64) -> f64 {
-    // Numerical Recipes erfcc (Chebyshev), relative error < 1.2e-7 everywhere.
-    let z = x.abs();
-    let t = 1.0 / (1.0 + 0.5 * z);
-    let ans = t
-        * (-z * z - 1.265_512_23
-            + t * (1.000_023_68
-                + t * (0.374_091_96
-                    + t * (0.096_784_18
-                        + t * (-0.186_288_06
-                            + t * (0.278_868_07
-                                + t * (-1.135_203_98
-                                    + t * (1.488_515_87
-                                        + t * (-0.822_152_23 + t * 0.170_872_77)))))))))
-            .exp();
-    if x >= 0.0 {
-        ans
-    } else {
-        2.0 - ans
-    }
-}
-
-/// Upper χ² quantile with ν degrees of freedom at tail probability p (Wilson–Hilferty).
-pub fn chi2_upper(nu: f64, p: f64) -> f64 {
-    let z = z_upper(p);
-    let a = 2.0 / (9.0 * nu);
-    nu * (1.0 - a + z * a.sqrt()).powi(3)
+/// Median of `χ²(ν)` (the quantile at 1/2).
+fn chi2_median(nu: f64) -> Result<f64, ImuError> {
+    chi2_upper(nu, 0.5)
 }
 
 fn sensor_var(e: &SensorErrors, dt: f64) -> f64 {
@@ -231,10 +195,16 @@ fn sensor_var(e: &SensorErrors, dt: f64) -> f64 {
     w * w + e.quantisation * e.quantisation / 12.0
 }
 
-fn spec_thresholds(spec: &ImuErrorSpec, dt: f64, n_w: usize, duration: f64, p: f64) -> Thresholds {
+fn spec_thresholds(
+    spec: &ImuErrorSpec,
+    dt: f64,
+    n_w: usize,
+    duration: f64,
+    p: f64,
+) -> Result<Thresholds, ImuError> {
     let nu = 3.0 * (n_w as f64 - 1.0);
-    let var_ratio = chi2_upper(nu, p) / (n_w as f64 - 1.0);
-    let mean_k = chi2_upper(3.0, p).sqrt();
+    let var_ratio = chi2_upper(nu, p)? / (n_w as f64 - 1.0);
+    let mean_k = chi2_upper(3.0, p)?.sqrt();
     let mean_sd = |e: &SensorErrors| {
         let gm = e.bias_instability.map_or(0.0, |g| g.sigma);
         (sensor_var(e, dt) / n_w as f64
@@ -242,12 +212,12 @@ fn spec_thresholds(spec: &ImuErrorSpec, dt: f64, n_w: usize, duration: f64, p: f
             + 2.0 * e.random_walk * e.random_walk * duration / 3.0)
             .sqrt()
     };
-    Thresholds {
+    Ok(Thresholds {
         gyro_var: sensor_var(&spec.gyro, dt) * var_ratio,
         accel_var: sensor_var(&spec.accel, dt) * var_ratio,
         gyro_mean: mean_k * mean_sd(&spec.gyro),
         accel_mean: mean_k * mean_sd(&spec.accel),
-    }
+    })
 }
 
 fn median(mut v: Vec<f64>) -> f64 {
@@ -326,7 +296,7 @@ pub fn detect_static(log: &ImuLog, opts: &DetectorOptions) -> Result<StaticRepor
         ThresholdSource::Spec { spec, false_alarm } => {
             spec.validate()?;
             check_p(*false_alarm)?;
-            spec_thresholds(spec, dt, n_w, log.duration(), *false_alarm)
+            spec_thresholds(spec, dt, n_w, log.duration(), *false_alarm)?
         }
         ThresholdSource::Data {
             false_alarm,
@@ -337,11 +307,10 @@ pub fn detect_static(log: &ImuLog, opts: &DetectorOptions) -> Result<StaticRepor
                 return Err(ImuError::param("margin", *margin, "a factor >= 1"));
             }
             let nu = 3.0 * (n_w as f64 - 1.0);
-            // The median of χ²_ν/ν is ≈ (1 − 2/(9ν))³; scale the median to the quantile.
-            let med_ratio = (1.0 - 2.0 / (9.0 * nu)).powi(3) * nu;
-            let var_ratio = chi2_upper(nu, *false_alarm) / med_ratio;
-            // |mean − ref| of a quiet window: χ with 3 dof, median √2.366.
-            let mean_ratio = (chi2_upper(3.0, *false_alarm) / 2.366).sqrt();
+            // Scale the median window variance (∝ χ²_ν) to the χ²_ν quantile.
+            let var_ratio = chi2_upper(nu, *false_alarm)? / chi2_median(nu)?;
+            // |mean − ref| of a quiet window: χ with 3 dof (median √2.366).
+            let mean_ratio = (chi2_upper(3.0, *false_alarm)? / chi2_median(3.0)?).sqrt();
             let med = |f: &dyn Fn(&WindowStat) -> f64| median(stats.iter().map(f).collect());
             Thresholds {
                 gyro_var: med(&|w| w.gyro_var) * var_ratio * margin,
@@ -415,13 +384,12 @@ fn check_p(p: f64) -> Result<(), ImuError> {
 mod tests {
     use super::*;
 
+    /// The thresholds use the exact χ² quantiles (tables: χ²_{0.95}(100) = 124.342,
+    /// median of χ²(3) = 2.365974; printed digits).
     #[test]
-    fn normal_and_chi2_quantiles_match_tables() {
-        // Tabulated: z(1e-6) = 4.753424, z(0.025) = 1.959964 (standard normal tables);
-        // erfc fit error 1.2e-7 bounds the error of z well below 1e-5.
-        assert!((z_upper(1e-6) - 4.753_424).abs() < 1e-4);
-        assert!((z_upper(0.025) - 1.959_964).abs() < 1e-4);
-        // χ²_{0.95}(100) = 124.342 (tables); Wilson–Hilferty is good to ~0.1 % at ν = 100.
-        assert!((chi2_upper(100.0, 0.05) - 124.342).abs() / 124.342 < 2e-3);
+    fn chi2_quantiles_match_tables() {
+        assert!((chi2_upper(100.0, 0.05).unwrap() - 124.342).abs() < 5e-4);
+        assert!((chi2_median(3.0).unwrap() - 2.365_974).abs() < 5e-7);
+        assert!(chi2_upper(100.0, 0.0).is_err());
     }
 }

@@ -2,7 +2,7 @@
 
 use nalgebra::{Matrix3, Vector3};
 use taraz_earth::{normal_gravity, Earth, Geodetic, OMEGA_IE};
-use taraz_imu::detect::chi2_upper;
+use taraz_filter::chi2_quantile;
 use taraz_imu::sim::{right_jacobian, Scenario, SensorNoise, Sway, Vibration};
 use taraz_imu::spec::units::{DEG, DEG_PER_H, MICRO_G};
 use taraz_imu::{GaussMarkov, ImuErrorSpec, SensorErrors};
@@ -48,15 +48,6 @@ fn error_free_mean_equals_analytic_outputs() {
     assert!((log.mean_gyro().unwrap() - w_expected).norm() < 1e-12 * w_expected.norm());
 }
 
-/// Lower χ² quantile by Wilson–Hilferty (mirror of `chi2_upper`).
-fn chi2_lower(nu: f64, p: f64) -> f64 {
-    let z = (chi2_upper(nu, p) / nu).cbrt();
-    let a = 2.0 / (9.0 * nu);
-    // z = 1 − a + z_p √a  ⇒ lower: 1 − a − z_p √a.
-    let zp = (z - 1.0 + a) / a.sqrt();
-    nu * (1.0 - a - zp * a.sqrt()).powi(3)
-}
-
 #[test]
 fn white_noise_std_matches_spec_within_chi2_bound() {
     let arw = 0.05;
@@ -78,7 +69,10 @@ fn white_noise_std_matches_spec_within_chi2_bound() {
     let dt = 1.0 / rate;
     let nu = (n - 1) as f64;
     // Two-sided bound at total probability 1e-6 per axis: s²/σ² ∈ [χ²_lo, χ²_hi]/ν.
-    let (lo, hi) = (chi2_lower(nu, 0.5e-6) / nu, chi2_upper(nu, 0.5e-6) / nu);
+    let (lo, hi) = (
+        chi2_quantile(0.5e-6, nu).unwrap() / nu,
+        chi2_quantile(1.0 - 0.5e-6, nu).unwrap() / nu,
+    );
     for (sensor, sigma, truth) in [
         ("gyro", spec.gyro.white / dt.sqrt(), w0),
         ("accel", spec.accel.white / dt.sqrt(), f0),
