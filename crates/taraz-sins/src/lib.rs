@@ -16,6 +16,7 @@ pub mod measurements;
 pub mod mechanisation;
 pub mod nav;
 pub mod nominal;
+pub mod observability;
 
 use nalgebra::{Matrix3, Vector3};
 
