@@ -252,6 +252,22 @@ where
     }
 }
 
+/// One measurement update through `ErrorState::update_with`, adding its NIS to `nis`.
+pub(crate) fn measure<T, Z, const N: usize, const M: usize>(
+    state: ErrorState<T, N>,
+    model: &Z,
+    options: &UpdateOptions,
+    nis: &mut f64,
+) -> Result<ErrorState<T, N>, AlignError>
+where
+    T: Inject<N> + Clone,
+    Z: taraz_filter::ErrorMeasurement<T, N, M>,
+{
+    let (state, report) = state.update_with(model, options).map_err(filter_err)?;
+    *nis += report.nis;
+    Ok(state)
+}
+
 /// Covariance block `[i.., i..]` of size 3 as a `Matrix3`.
 pub(crate) fn block3<const N: usize>(p: &nalgebra::SMatrix<f64, N, N>, i: usize) -> Matrix3<f64> {
     p.fixed_view::<3, 3>(i, i).into_owned()

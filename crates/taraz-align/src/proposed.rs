@@ -25,7 +25,7 @@ use taraz_sins::{
 
 use crate::aligner::Method;
 use crate::config::{AlignConfig, BiasCovModel, Mode};
-use crate::driver::{block3, filter_err, FineAligner, FineModel};
+use crate::driver::{block3, measure, FineAligner, FineModel};
 use crate::error::AlignError;
 use crate::traditional::{attitude_of, rest_point};
 
@@ -346,14 +346,10 @@ impl FineModel<9, 6> for ProposedModel {
         state: ErrorState<ProposedNominal, 9>,
         options: &UpdateOptions,
     ) -> Result<(ErrorState<ProposedNominal, 9>, f64), AlignError> {
-        let (mut state, vel) = state
-            .update_with(&self.velocity, options)
-            .map_err(filter_err)?;
-        let mut nis = vel.nis;
+        let mut nis = 0.0;
+        let mut state = measure(state, &self.velocity, options, &mut nis)?;
         if let Some(reference) = &self.reference {
-            let (s, att) = state.update_with(reference, options).map_err(filter_err)?;
-            state = s;
-            nis += att.nis;
+            state = measure(state, reference, options, &mut nis)?;
         }
         Ok((state, nis))
     }

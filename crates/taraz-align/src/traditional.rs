@@ -31,7 +31,7 @@ use taraz_sins::{
 
 use crate::aligner::Method;
 use crate::config::{AlignConfig, Mode};
-use crate::driver::{block3, filter_err, FineAligner, FineModel};
+use crate::driver::{block3, measure, FineAligner, FineModel};
 use crate::error::AlignError;
 
 /// 15-state model plus 3 constant reference-error states.
@@ -163,17 +163,11 @@ impl FineModel<18, 0> for TraditionalModel {
         state: ErrorState<TraditionalNominal, 18>,
         options: &UpdateOptions,
     ) -> Result<(ErrorState<TraditionalNominal, 18>, f64), AlignError> {
-        let (state, pos) = state
-            .update_with(&self.position, options)
-            .map_err(filter_err)?;
-        let (mut state, vel) = state
-            .update_with(&self.velocity, options)
-            .map_err(filter_err)?;
-        let mut nis = pos.nis + vel.nis;
+        let mut nis = 0.0;
+        let mut state = measure(state, &self.position, options, &mut nis)?;
+        state = measure(state, &self.velocity, options, &mut nis)?;
         if let Some(reference) = &self.reference {
-            let (s, att) = state.update_with(reference, options).map_err(filter_err)?;
-            state = s;
-            nis += att.nis;
+            state = measure(state, reference, options, &mut nis)?;
         }
         Ok((state, nis))
     }

@@ -465,9 +465,20 @@ impl SummedStrapdown {
             return Err(MechanisationError::NonFiniteInput);
         }
         let before = self.blocks;
-        let Some(sum) = self.blocks.add(inc) else {
-            return Ok(None);
-        };
+        match self.blocks.add(inc) {
+            Some(sum) => self.step_block(state, sum, before),
+            None => Ok(None),
+        }
+    }
+
+    /// One `Strapdown` step on a completed block; on failure the block is restored to
+    /// `before` (left open).
+    fn step_block(
+        &mut self,
+        state: &NavState,
+        sum: Increments,
+        before: IncrementBlocks,
+    ) -> Result<Option<NavState>, MechanisationError> {
         match self
             .strapdown
             .step_increments(state, &sum, self.prev.as_ref())
@@ -477,7 +488,6 @@ impl SummedStrapdown {
                 Ok(Some(out))
             }
             Err(e) => {
-                // leave the block open as it was before this sample
                 self.blocks = before;
                 Err(e)
             }
@@ -488,21 +498,9 @@ impl SummedStrapdown {
     /// pending.
     pub fn flush(&mut self, state: &NavState) -> Result<Option<NavState>, MechanisationError> {
         let before = self.blocks;
-        let Some(sum) = self.blocks.take() else {
-            return Ok(None);
-        };
-        match self
-            .strapdown
-            .step_increments(state, &sum, self.prev.as_ref())
-        {
-            Ok(out) => {
-                self.prev = Some(sum);
-                Ok(Some(out))
-            }
-            Err(e) => {
-                self.blocks = before;
-                Err(e)
-            }
+        match self.blocks.take() {
+            Some(sum) => self.step_block(state, sum, before),
+            None => Ok(None),
         }
     }
 }
