@@ -112,6 +112,16 @@ fn bench(c: &mut Criterion) {
     g.bench_function("sins15_hook_covariance_only", |b| {
         b.iter(|| m15.propagate_covariance(black_box(&prior.cov), black_box(&step)))
     });
+    let t15 = Transition15::from_dense(&step.phi).expect("structured");
+    g.bench_function("kernel_only", |b| {
+        b.iter(|| {
+            taraz_sins::error_model::sparse::propagate_covariance_15(
+                black_box(&prior.cov),
+                black_box(&t15),
+                black_box(&step.qd),
+            )
+        })
+    });
     g.bench_function("adskalman_predict_dense", |b| {
         b.iter(|| ads.predict(black_box(&ads_prior)))
     });

@@ -8,7 +8,10 @@ use taraz_filter::{
 };
 
 use super::models::{b6, g15, g6, ErrorBlocks, Matrix6, IDX_BA};
-use super::sparse::{propagate_covariance_15, propagate_covariance_6, Transition15};
+use super::sparse::{
+    propagate_covariance_15, propagate_covariance_15_dense_phi, propagate_covariance_6,
+    Transition15,
+};
 use super::ImuNoise;
 
 /// Nominal (estimated) navigation point at which the error model is linearised: position,
@@ -155,6 +158,9 @@ impl ProcessJacobian<15, 12> for Sins15 {
         p: &SMatrix<f64, 15, 15>,
         step: &DiscreteModel<15>,
     ) -> SMatrix<f64, 15, 15> {
+        if let Some(out) = propagate_covariance_15_dense_phi(p, &step.phi, &step.qd) {
+            return out;
+        }
         match Transition15::from_dense_for(&step.phi, p) {
             Ok(t) => propagate_covariance_15(p, &t, &step.qd),
             Err(_) => dense_covariance(p, step),

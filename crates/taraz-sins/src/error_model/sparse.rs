@@ -151,53 +151,58 @@ impl Transition15 {
 /// 15×15 covariances in the state order `[δr, δV, ε, b_a, b_g]`; the result is exactly
 /// symmetric and equals the dense product to rounding (tests/sparse_kernel.rs).
 pub fn propagate_covariance_15(p: &Matrix15, phi: &Transition15, qd: &Matrix15) -> Matrix15 {
-    // Column-major storage: P[:, k] = ps[15k..15k+15], Φ_n[:, k] = fs[9k..9k+9].
-    let ps = p.as_slice();
-    let fs = phi.nav_rows.as_slice();
-    // P's columns padded to 16 so that every axpy below is a whole number of vectors.
-    let mut pp = [[0.0f64; 16]; 15];
-    for (dst, src) in pp.iter_mut().zip(ps.chunks_exact(15)) {
-        dst[..15].copy_from_slice(src);
-    }
-    // Xᵀ = P Φ_nᵀ (= (Φ_n P)ᵀ as P is symmetric), 15×9: column j = Σ_k P[:, k] Φ_n[j, k],
-    // accumulated in registers over k.
-    let mut xt = [[0.0f64; 16]; NAV];
-    for (j, col) in xt.iter_mut().enumerate() {
-        let mut acc = [0.0f64; 16];
-        for (k, pk) in pp.iter().enumerate() {
-            let c = fs[NAV * k + j];
-            for (a, pv) in acc.iter_mut().zip(pk) {
-                *a += pv * c;
+    nav_rows_kernel(p, &phi.nav_rows.fixed_view::<NAV, 15>(0, 0), qd)
+}
+
+/// [`propagate_covariance_15`] reading the navigation rows straight from a dense `Φ`
+/// whose bias rows are exactly `[0 I]` (no copy); `None` when they are not.
+pub fn propagate_covariance_15_dense_phi(
+    p: &Matrix15,
+    phi: &Matrix15,
+    qd: &Matrix15,
+) -> Option<Matrix15> {
+    for col in 0..15 {
+        for row in IDX_BA..15 {
+            if phi[(row, col)] != if row == col { 1.0 } else { 0.0 } {
+                return None;
             }
         }
-        *col = acc;
     }
-    // nav-nav block Φ_n Xᵀ, column j = Σ_k Φ_n[:, k] Xᵀ[k, j]: length-9 axpys.
-    let mut nn = [[0.0f64; NAV]; NAV];
-    for (col, xj) in nn.iter_mut().zip(&xt) {
-        let mut acc = [0.0f64; NAV];
-        for (fk, c) in fs.chunks_exact(NAV).zip(xj) {
-            for (a, f) in acc.iter_mut().zip(fk) {
-                *a += f * c;
-            }
-        }
-        *col = acc;
-    }
-    let mut out = Matrix15::zeros();
+    Some(nav_rows_kernel(p, &phi.fixed_view::<NAV, 15>(0, 0), qd))
+}
+
+/// The kernel on the navigation rows `Φ_n` (9×15): `X = Φ_n P` (9·15·15 multiply-adds),
+/// nav-nav block `X Φ_nᵀ` (9·9·15), nav-bias block `X[:, 9..]`, bias-bias block `P + Q_d`;
+/// fixed-size nalgebra products (measured faster than a hand-unrolled loop, see
+/// docs/performance.md). The nav-nav block is symmetrised, so the result is exactly
+/// symmetric.
+fn nav_rows_kernel<S>(
+    p: &Matrix15,
+    phi_n: &nalgebra::Matrix<f64, nalgebra::Const<NAV>, nalgebra::Const<15>, S>,
+    qd: &Matrix15,
+) -> Matrix15
+where
+    S: nalgebra::storage::Storage<f64, nalgebra::Const<NAV>, nalgebra::Const<15>>,
+{
+    let x = phi_n * p;
+    let nn = x * phi_n.transpose();
+    let mut out = p + qd;
     for j in 0..NAV {
         for i in 0..NAV {
-            out[(i, j)] = 0.5 * (nn[j][i] + nn[i][j]) + qd[(i, j)];
+            out[(i, j)] = 0.5 * (nn[(i, j)] + nn[(j, i)]) + qd[(i, j)];
         }
-        // nav-bias / bias-nav: (Φ_n P)[j, 9 + b] = Xᵀ[9 + b, j]
         for b in 0..BIAS {
-            let v = xt[j][NAV + b] + qd[(j, NAV + b)];
+            let v = x[(j, NAV + b)] + qd[(j, NAV + b)];
             out[(j, NAV + b)] = v;
             out[(NAV + b, j)] = v;
         }
     }
+    // bias-bias block: P + Q_d, symmetrised like the rest
     for j in NAV..15 {
-        for i in NAV..15 {
-            out[(i, j)] = p[(i, j)] + qd[(i, j)];
+        for i in NAV..j {
+            let v = 0.5 * (out[(i, j)] + out[(j, i)]);
+            out[(i, j)] = v;
+            out[(j, i)] = v;
         }
     }
     out
