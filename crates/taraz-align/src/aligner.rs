@@ -6,6 +6,7 @@ use taraz_imu::ImuSample;
 use crate::coarse::CoarseAligner;
 use crate::config::AlignConfig;
 use crate::error::AlignError;
+use crate::inertial::{InertialAligner, InertialSolver};
 use crate::proposed::ProposedAligner;
 use crate::result::AlignResult;
 use crate::traditional::TraditionalAligner;
@@ -30,11 +31,18 @@ pub enum Method {
     Traditional,
     /// The paper's method: analytic bias means (eq. 23-24) + 6-state EKF (eq. 25).
     Proposed,
+    /// Inertial-frame coarse alignment for a swaying or vibrating base (curve fit).
+    Inertial,
 }
 
 impl Method {
     /// Every method, in output order.
-    pub const ALL: [Method; 3] = [Method::Coarse, Method::Traditional, Method::Proposed];
+    pub const ALL: [Method; 4] = [
+        Method::Coarse,
+        Method::Traditional,
+        Method::Proposed,
+        Method::Inertial,
+    ];
 
     /// Short name used in outputs: `coarse`, `traditional` or `proposed`.
     pub fn name(&self) -> &'static str {
@@ -42,6 +50,7 @@ impl Method {
             Method::Coarse => "coarse",
             Method::Traditional => "traditional",
             Method::Proposed => "proposed",
+            Method::Inertial => "inertial",
         }
     }
 
@@ -53,7 +62,7 @@ impl Method {
     /// Whether the aligner needs a start attitude (the coarse solution of a first pass
     /// in the unknown-attitude mode).
     pub fn needs_start_attitude(&self) -> bool {
-        !matches!(self, Method::Coarse)
+        !matches!(self, Method::Coarse | Method::Inertial)
     }
 
     /// Builds the aligner: the one place that matches on the method. `c_b_n` is the
@@ -68,6 +77,7 @@ impl Method {
             Method::Coarse => Box::new(CoarseAligner::new(cfg)?),
             Method::Traditional => Box::new(TraditionalAligner::new(cfg, c_b_n)?),
             Method::Proposed => Box::new(ProposedAligner::new(cfg, c_b_n)?),
+            Method::Inertial => Box::new(InertialAligner::new(cfg, InertialSolver::default())?),
         })
     }
 }

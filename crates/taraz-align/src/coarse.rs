@@ -191,22 +191,38 @@ impl CoarseAligner {
         )
     }
 
-    /// 1σ of [roll-ish ε_N, ε_E, heading ε_D] of the analytic solution (see the type docs).
+    /// 1σ of `[ε_N, ε_E, ε_D]` of the analytic solution: [`analytic_attitude_sigma`].
     pub fn attitude_sigma(&self) -> Vector3<f64> {
-        let cfg = &self.cfg;
-        let t = self.checker.duration().max(1e-9);
-        let g = cfg.earth.gravity(cfg.position.lat, cfg.position.height);
-        let vrw = cfg.noise.accel_vrw().max();
-        let arw = cfg.noise.gyro_arw().max();
-        let level = (vrw / t.sqrt() / g)
-            .atan()
-            .max((cfg.priors.accel_bias / g).atan());
-        let gyro = (cfg.priors.gyro_bias.powi(2) + arw * arw / t).sqrt();
-        let heading = (gyro / (cfg.earth.omega_ie * cfg.position.lat.cos()))
-            .atan()
-            .min(std::f64::consts::PI);
-        Vector3::new(level, level, heading)
+        analytic_attitude_sigma(&self.cfg, self.checker.duration())
     }
+}
+
+/// 1σ of `[ε_N, ε_E, ε_D]` (rad) of an analytic (coarse) attitude from `duration` seconds
+/// at rest: the level cannot be told from a horizontal accelerometer bias, nor the heading
+/// from the east gyro bias, and both carry the white-noise floor:
+///
+/// ```text
+/// σ_level   = max(atan(VRW/√T / g), atan(σ_ba / g))
+/// σ_heading = atan(√(σ_bg² + ARW²/T + (4 VRW/(g T^1.5))²) / (Ω cos L))      (≤ π)
+/// ```
+///
+/// σ_ba, σ_bg are the bias priors; the VRW term is the heading information a levelled
+/// gravity history carries (the inertial-frame methods use it), negligible for the static
+/// solution. Shared by [`CoarseAligner`] and [`crate::inertial::InertialAligner`].
+pub fn analytic_attitude_sigma(cfg: &AlignConfig, duration: f64) -> Vector3<f64> {
+    let t = duration.max(1e-9);
+    let g = cfg.earth.gravity(cfg.position.lat, cfg.position.height);
+    let vrw = cfg.noise.accel_vrw().max();
+    let arw = cfg.noise.gyro_arw().max();
+    let level = (vrw / t.sqrt() / g)
+        .atan()
+        .max((cfg.priors.accel_bias / g).atan());
+    let vrw_heading = 4.0 * vrw / (g * t.powf(1.5));
+    let gyro = (cfg.priors.gyro_bias.powi(2) + arw * arw / t + vrw_heading * vrw_heading).sqrt();
+    let heading = (gyro / (cfg.earth.omega_ie * cfg.position.lat.cos()))
+        .atan()
+        .min(std::f64::consts::PI);
+    Vector3::new(level, level, heading)
 }
 
 impl Aligner for CoarseAligner {

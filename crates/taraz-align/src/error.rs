@@ -30,7 +30,10 @@ pub enum AlignError {
         index: usize,
     },
     /// The static detector found motion in the input.
-    #[error("input is not static: motion detected between t = {start:.3} s and t = {end:.3} s")]
+    #[error(
+        "input is not static: motion detected between t = {start:.3} s and t = {end:.3} s \
+         (a swaying or vibrating base needs the inertial method: --method inertial)"
+    )]
     Moving {
         /// Start of the first moving interval, s.
         start: f64,

@@ -37,6 +37,7 @@ pub mod coarse;
 pub mod config;
 pub mod driver;
 pub mod error;
+pub mod inertial;
 pub mod proposed;
 pub mod result;
 mod rot;
@@ -47,6 +48,7 @@ pub use coarse::{coarse_align, printed_matrix, CoarseAligner, CoarseMethod, Coar
 pub use config::{AlignConfig, BiasCovModel, Mode, MotionPolicy, Priors};
 pub use driver::{FineAligner, FineModel};
 pub use error::AlignError;
+pub use inertial::{InertialAligner, InertialSolver};
 pub use proposed::ProposedAligner;
 pub use result::{AlignResult, AttitudeEstimate, Diagnostics, HistoryRow, Observability};
 pub use traditional::TraditionalAligner;

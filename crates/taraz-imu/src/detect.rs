@@ -272,7 +272,19 @@ pub fn detect_static(log: &ImuLog, opts: &DetectorOptions) -> Result<StaticRepor
         let ma: Vector3<f64> = w.iter().map(|x| x.accel).sum::<Vector3<f64>>() / k;
         let vg = w.iter().map(|x| (x.gyro - mg).norm_squared()).sum::<f64>() / (k - 1.0);
         let va = w.iter().map(|x| (x.accel - ma).norm_squared()).sum::<f64>() / (k - 1.0);
-        raw.push((s, mg, ma, vg, va));
+        // white-noise variance from first differences, Var(x_{k+1} − x_k) = 2σ²: blind to
+        // smooth motion (sway, turns), which inflates the window variance instead
+        let dg = w
+            .windows(2)
+            .map(|p| (p[1].gyro - p[0].gyro).norm_squared())
+            .sum::<f64>()
+            / (2.0 * (k - 1.0));
+        let da = w
+            .windows(2)
+            .map(|p| (p[1].accel - p[0].accel).norm_squared())
+            .sum::<f64>()
+            / (2.0 * (k - 1.0));
+        raw.push((s, mg, ma, vg, va, dg, da));
     }
     let ref_of = |sel: &dyn Fn(&RawWindow) -> Vector3<f64>| {
         Vector3::from_fn(|i, _| median(raw.iter().map(|r| sel(r)[i]).collect()))
@@ -281,7 +293,7 @@ pub fn detect_static(log: &ImuLog, opts: &DetectorOptions) -> Result<StaticRepor
     let ref_a = ref_of(&|r| r.2);
     let mut stats: Vec<WindowStat> = raw
         .iter()
-        .map(|&(s, mg, ma, vg, va)| WindowStat {
+        .map(|&(s, mg, ma, vg, va, _, _)| WindowStat {
             first: s,
             end: s + n_w,
             gyro_var: vg,
@@ -312,9 +324,25 @@ pub fn detect_static(log: &ImuLog, opts: &DetectorOptions) -> Result<StaticRepor
             // |mean − ref| of a quiet window: χ with 3 dof (median √2.366).
             let mean_ratio = (chi2_upper(3.0, *false_alarm)? / chi2_median(3.0)?).sqrt();
             let med = |f: &dyn Fn(&WindowStat) -> f64| median(stats.iter().map(f).collect());
+            // The median window variance is the noise level only if most windows are
+            // quiet. A log that moves throughout (sway, a turntable) has a median window
+            // variance far above its first-difference noise; then the noise level is the
+            // first-difference one. The factor MOVING_THROUGHOUT (10) leaves room for the
+            // sample-to-sample correlation of filtered sensor noise, which lowers the
+            // first-difference estimate (by ≤ 2-3× for common anti-alias filters).
+            let noise_var = |var: f64, diff: f64| {
+                if var > MOVING_THROUGHOUT * diff {
+                    diff
+                } else {
+                    var
+                }
+            };
+            let med_raw = |f: &dyn Fn(&RawWindow) -> f64| median(raw.iter().map(f).collect());
+            let gyro_noise = noise_var(med(&|w| w.gyro_var), med_raw(&|r| r.5));
+            let accel_noise = noise_var(med(&|w| w.accel_var), med_raw(&|r| r.6));
             Thresholds {
-                gyro_var: med(&|w| w.gyro_var) * var_ratio * margin,
-                accel_var: med(&|w| w.accel_var) * var_ratio * margin,
+                gyro_var: gyro_noise * var_ratio * margin,
+                accel_var: accel_noise * var_ratio * margin,
                 gyro_mean: med(&|w| w.gyro_mean) * mean_ratio * margin,
                 accel_mean: med(&|w| w.accel_mean) * mean_ratio * margin,
             }
@@ -365,8 +393,13 @@ pub fn detect_static(log: &ImuLog, opts: &DetectorOptions) -> Result<StaticRepor
     })
 }
 
-/// (first index, mean ω, mean f, Σ var ω, Σ var f) of one window.
-type RawWindow = (usize, Vector3<f64>, Vector3<f64>, f64, f64);
+/// (first index, mean ω, mean f, Σ var ω, Σ var f, Σ first-difference var ω, the same
+/// for f) of one window.
+type RawWindow = (usize, Vector3<f64>, Vector3<f64>, f64, f64, f64, f64);
+
+/// Ratio of the median window variance to the median first-difference noise variance
+/// above which a log is taken to move throughout (see `detect_static`).
+const MOVING_THROUGHOUT: f64 = 10.0;
 
 fn check_p(p: f64) -> Result<(), ImuError> {
     if p.is_finite() && p > 0.0 && p < 0.5 {

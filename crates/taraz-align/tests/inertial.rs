@@ -1,0 +1,110 @@
+//! Inertial-frame coarse alignment on a swaying base (simulated with taraz-imu's exact
+//! sway truth): a moored ship, navigation grade.
+
+use nalgebra::Vector3;
+use taraz_align::Aligner;
+use taraz_align::{
+    align, align_log, AlignConfig, AlignError, InertialAligner, InertialSolver, Method, Mode,
+    Priors,
+};
+use taraz_earth::Geodetic;
+use taraz_imu::sim::{Scenario, Sway};
+use taraz_imu::units::{DEG, DEG_PER_H, MICRO_G};
+use taraz_imu::ImuErrorSpec;
+use taraz_scenario::white_noise;
+use taraz_sins::{attitude_error, Attitude};
+
+const ARW_DEG_SQRT_H: f64 = 0.001;
+const VRW_M_S_SQRT_H: f64 = 0.0025;
+
+/// Roll 3° (12 s), pitch 5° (15 s), yaw 2° (30 s) about a mean attitude; gyro bias
+/// 0.01 °/h, accelerometer bias 25 µg on every axis; lat 34°; `duration` s at 100 Hz.
+fn moored_ship(duration: f64, seed: u64) -> (Scenario, AlignConfig) {
+    let site = Geodetic::from_degrees(34.0, 120.0, 10.0);
+    let mean = Attitude::from_euler_degrees(0.5, -1.0, 75.0);
+    let spec = ImuErrorSpec::white_noise(ARW_DEG_SQRT_H, VRW_M_S_SQRT_H)
+        .with_gyro_bias(Vector3::repeat(0.01 * DEG_PER_H))
+        .with_accel_bias(Vector3::repeat(25.0 * MICRO_G));
+    let sway = Sway::new(
+        Vector3::new(3.0, 5.0, 2.0) * DEG,
+        Vector3::new(12.0, 15.0, 30.0),
+    );
+    let s = Scenario::new(site, mean, duration, 100.0, spec, seed).with_sway(sway);
+    let noise = white_noise(
+        ARW_DEG_SQRT_H * taraz_imu::units::DEG_PER_SQRT_H,
+        VRW_M_S_SQRT_H * taraz_imu::units::MPS_PER_SQRT_H,
+    )
+    .unwrap();
+    let mut cfg = AlignConfig::new(site, Mode::UnknownAttitude, noise);
+    cfg.priors = Priors {
+        accel_bias: 25.0 * MICRO_G,
+        gyro_bias: 0.01 * DEG_PER_H,
+        velocity: 0.01,
+    };
+    (s, cfg)
+}
+
+/// Heading within 1.5× the bias floor b_gE/(Ω cos L) plus 3σ of the white-noise floor,
+/// level within the accelerometer-bias floor b_a/g (+ 3σ noise), for every solver; the
+/// reported σ covers the error (NEES of the three angles below the χ²(3) 0.9999 quantile).
+#[test]
+fn moored_ship_is_aligned_by_every_solver() {
+    let (s, cfg) = moored_ship(600.0, 11);
+    let log = s.run().unwrap();
+    let (att_end, _, _) = s.truth(log.samples.last().unwrap().t);
+    let g = cfg.earth.gravity(cfg.position.lat, cfg.position.height);
+    let wh = cfg.earth.omega_ie * cfg.position.lat.cos();
+    let t = 600.0;
+    let arw = ARW_DEG_SQRT_H * taraz_imu::units::DEG_PER_SQRT_H;
+    let vrw = VRW_M_S_SQRT_H * taraz_imu::units::MPS_PER_SQRT_H;
+    let noise_heading = (arw * arw / t + (4.0 * vrw / (g * t.powf(1.5))).powi(2)).sqrt() / wh;
+    // |b_gE| ≤ |b_g| = √3 · 0.01 °/h and |b_a,horizontal| ≤ |b_a| = √3 · 25 µg at any
+    // attitude (a bias of that size on each body axis)
+    let heading_floor = 0.01 * DEG_PER_H * 3f64.sqrt() / wh;
+    let level_floor = 25.0 * MICRO_G * 3f64.sqrt() / g + 3.0 * vrw / t.sqrt() / g;
+    for solver in [
+        InertialSolver::TwoVector,
+        InertialSolver::Wahba,
+        InertialSolver::CurveFit,
+    ] {
+        let mut a = InertialAligner::new(&cfg, solver).unwrap();
+        for smp in &log.samples {
+            a.push(smp).unwrap();
+        }
+        let r = a.finish().unwrap();
+        let e = attitude_error(&r.attitude.attitude, &att_end);
+        assert!(
+            e[2].abs() < 1.5 * heading_floor + 3.0 * noise_heading,
+            "{solver:?}: heading error {:.4}° vs floor {:.4}°",
+            e[2] / DEG,
+            heading_floor / DEG
+        );
+        for i in 0..2 {
+            assert!(
+                e[i].abs() < level_floor,
+                "{solver:?}: level error {:.2e} rad vs {:.2e}",
+                e[i],
+                level_floor
+            );
+        }
+        let (nees, dim) = r.attitude.nees(&att_end, 1.0).unwrap();
+        assert_eq!(dim, 3);
+        assert!(nees < 21.1, "{solver:?}: attitude NEES {nees}");
+    }
+}
+
+/// The static aligners refuse the swaying log; the same log through `align` with the
+/// inertial method aligns.
+#[test]
+fn static_methods_refuse_the_swaying_log() {
+    let (s, cfg) = moored_ship(120.0, 12);
+    let log = s.run().unwrap();
+    match align_log(&log, &cfg, Method::Traditional) {
+        Err(AlignError::Moving { .. }) => {}
+        other => panic!("expected Moving, got {other:?}"),
+    }
+    let r = align(log.samples.iter(), &cfg, Method::Inertial).unwrap();
+    let (att_end, _, _) = s.truth(log.samples.last().unwrap().t);
+    let e = attitude_error(&r.attitude.attitude, &att_end);
+    assert!(e.fixed_rows::<2>(0).norm() < 1e-3, "level {e:?}");
+}
