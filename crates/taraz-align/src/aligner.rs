@@ -20,6 +20,14 @@ pub trait Aligner {
     fn push(&mut self, sample: &ImuSample) -> Result<(), AlignError>;
     /// The result over the samples pushed so far.
     fn finish(&mut self) -> Result<AlignResult, AlignError>;
+    /// For coarse (start) aligners: the attitude C_b^n at the *first* sample, which a fine
+    /// aligner starts from. Default: not a start aligner.
+    fn start_attitude(&self) -> Result<Matrix3<f64>, AlignError> {
+        Err(AlignError::Config(format!(
+            "{} does not provide a start attitude",
+            self.method().name()
+        )))
+    }
 }
 
 /// Alignment methods.
@@ -32,17 +40,24 @@ pub enum Method {
     /// The paper's method: analytic bias means (eq. 23-24) + 6-state EKF (eq. 25).
     Proposed,
     /// Inertial-frame coarse alignment for a swaying or vibrating base (curve fit).
+    InertialCoarse,
+    /// Moving-base fine alignment: the inertial-frame coarse start, then the 15-state
+    /// error-state EKF of eq. 16 linearised along the swaying attitude.
     Inertial,
 }
 
 impl Method {
     /// Every method, in output order.
-    pub const ALL: [Method; 4] = [
+    pub const ALL: [Method; 5] = [
         Method::Coarse,
         Method::Traditional,
         Method::Proposed,
+        Method::InertialCoarse,
         Method::Inertial,
     ];
+
+    /// The static methods (the paper's set-up: the body at rest).
+    pub const STATIC: [Method; 3] = [Method::Coarse, Method::Traditional, Method::Proposed];
 
     /// Short name used in outputs: `coarse`, `traditional` or `proposed`.
     pub fn name(&self) -> &'static str {
@@ -50,6 +65,7 @@ impl Method {
             Method::Coarse => "coarse",
             Method::Traditional => "traditional",
             Method::Proposed => "proposed",
+            Method::InertialCoarse => "inertial-coarse",
             Method::Inertial => "inertial",
         }
     }
@@ -59,10 +75,14 @@ impl Method {
         Self::ALL.into_iter().find(|m| m.name() == name)
     }
 
-    /// Whether the aligner needs a start attitude (the coarse solution of a first pass
-    /// in the unknown-attitude mode).
-    pub fn needs_start_attitude(&self) -> bool {
-        !matches!(self, Method::Coarse | Method::Inertial)
+    /// The coarse method whose [`Aligner::start_attitude`] a fine method starts from in
+    /// the unknown-attitude mode (`None` for the coarse methods themselves).
+    pub fn start_method(&self) -> Option<Method> {
+        match self {
+            Method::Coarse | Method::InertialCoarse => None,
+            Method::Traditional | Method::Proposed => Some(Method::Coarse),
+            Method::Inertial => Some(Method::InertialCoarse),
+        }
     }
 
     /// Builds the aligner: the one place that matches on the method. `c_b_n` is the
@@ -77,7 +97,10 @@ impl Method {
             Method::Coarse => Box::new(CoarseAligner::new(cfg)?),
             Method::Traditional => Box::new(TraditionalAligner::new(cfg, c_b_n)?),
             Method::Proposed => Box::new(ProposedAligner::new(cfg, c_b_n)?),
-            Method::Inertial => Box::new(InertialAligner::new(cfg, InertialSolver::default())?),
+            Method::InertialCoarse => {
+                Box::new(InertialAligner::new(cfg, InertialSolver::default())?)
+            }
+            Method::Inertial => Box::new(TraditionalAligner::moving_base(cfg, c_b_n)?),
         })
     }
 }

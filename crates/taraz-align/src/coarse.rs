@@ -237,6 +237,10 @@ impl Aligner for CoarseAligner {
         Ok(())
     }
 
+    fn start_attitude(&self) -> Result<Matrix3<f64>, AlignError> {
+        Ok(self.solution()?.c_b_n)
+    }
+
     fn finish(&mut self) -> Result<AlignResult, AlignError> {
         let sol = self.solution()?;
         let s = self.attitude_sigma();

@@ -44,6 +44,13 @@ pub trait FineModel<const N: usize, const U: usize> {
     fn method(&self) -> Method;
     /// The process model the covariance is propagated with.
     fn process(&self) -> &Self::Process;
+    /// Called before each covariance propagation: update the linearisation point from
+    /// the nominal state; `true` if the process model changed (the cached step is then
+    /// recomputed). Default: constant model (static alignment).
+    fn relinearize(&mut self, nominal: &Self::Nominal) -> bool {
+        let _ = nominal;
+        false
+    }
     /// One validated sample (`dt` = 0 for the first): advance the nominal state.
     fn sample(
         &mut self,
@@ -132,6 +139,11 @@ where
         &self.model
     }
 
+    /// The model, mutably (constructors of variants).
+    pub(crate) fn model_mut(&mut self) -> &mut M {
+        &mut self.model
+    }
+
     /// The current error state (nominal + error Gaussian).
     pub fn state(&self) -> &ErrorState<M::Nominal, N> {
         &self.state
@@ -140,10 +152,12 @@ where
     fn propagate(&mut self) -> Result<(), AlignError> {
         let dt = self.dt_cov;
         let u = SVector::<f64, U>::zeros();
-        let stale = match &self.cache {
-            Some((d, _)) => (d - dt).abs() > 1e-9 * dt.max(1e-9),
-            None => true,
-        };
+        let changed = self.model.relinearize(&self.state.nominal);
+        let stale = changed
+            || match &self.cache {
+                Some((d, _)) => (d - dt).abs() > 1e-9 * dt.max(1e-9),
+                None => true,
+            };
         if stale {
             let step = self
                 .model

@@ -7,12 +7,14 @@
 //! C_b^n(t) = C_n0^n(t) · C_b0^n0 · C_b^b0(t)
 //! ```
 //!
-//! * `C_b^b0(t)` is integrated from the gyros (quaternion, mean rate of consecutive samples
-//!   plus the two-sample coning term): it carries the sway and the Earth rotation;
+//! * `C_b^b0(t)` is integrated from the gyros (quaternion; each sample is the mean rate
+//!   over its interval, the `ImuSample` convention, plus the two-sample coning term): it
+//!   carries the sway and the Earth rotation;
 //! * `C_n^n0(t) = exp([ω_ie^n ×] t)` is the Earth rotation of the nav frame (at rest);
 //! * `C_b0^n0` is constant and unknown: it is the attitude at t0.
 //!
-//! The specific force in `b0` integrates to `V_b0(t) = ∫ C_b^b0 f^b dt`; in `n0` the
+//! The specific force in `b0` integrates to `V_b0(t) = ∫ C_b^b0 f^b dt` (rotation
+//! compensation ½ Δθ × Δv per interval); in `n0` the
 //! apparent gravity integrates (closed form) to
 //! `V_n0(t) = −∫₀ᵗ exp([ω×]τ) dτ g^n = −(t I + (1 − cos Ωt)/Ω² [ω×] + (Ωt − sin Ωt)/Ω³ [ω×]²) g^n`.
 //! For a body that only rotates (sway about the sensor), `V_n0 = C_b0^n0 V_b0` exactly;
@@ -225,23 +227,26 @@ fn triad(
 
 impl Aligner for InertialAligner {
     fn method(&self) -> Method {
-        Method::Inertial
+        Method::InertialCoarse
+    }
+
+    fn start_attitude(&self) -> Result<Matrix3<f64>, AlignError> {
+        self.checker.require(self.cfg.min_duration)?;
+        self.initial_attitude()
     }
 
     fn push(&mut self, sample: &ImuSample) -> Result<(), AlignError> {
         let (dt, w, f) = self.checker.check(sample)?;
-        let c_prev = self.q_b_b0;
-        if let Some((w0, f0, dth0)) = self.prev {
-            // mean rate over the interval, two-sample coning with the previous increment
-            let dth = (w0 + w) * 0.5 * dt;
-            let phi = dth + dth0.cross(&dth) / 12.0;
-            self.q_b_b0 = c_prev * UnitQuaternion::from_scaled_axis(phi);
+        if dt > 0.0 {
+            // sample k is the mean rate over (t_{k−1}, t_k]: increments Δθ = ω dt,
+            // Δv = f dt; two-sample coning, rotation compensation ½ Δθ × Δv
+            let (dth, dv) = (w * dt, f * dt);
+            let dth0 = self.prev.map_or(Vector3::zeros(), |p| p.2);
+            let c_prev = self.q_b_b0;
+            self.v_b0 += c_prev * (dv + dth.cross(&dv) * 0.5);
+            self.q_b_b0 = c_prev * UnitQuaternion::from_scaled_axis(dth + dth0.cross(&dth) / 12.0);
             self.q_b_b0.renormalize();
-            // trapezoid in b0
-            self.v_b0 += (c_prev * f0 + self.q_b_b0 * f) * 0.5 * dt;
             self.prev = Some((w, f, dth));
-        } else {
-            self.prev = Some((w, f, Vector3::zeros()));
         }
         let t = self.checker.duration();
         if t >= self.next_epoch - 1e-9 {
@@ -257,7 +262,7 @@ impl Aligner for InertialAligner {
         let prior = self.cfg.bias_prior_sigma();
         let bias_cov = Matrix6::from_diagonal(&prior.map(|v| v * v));
         Ok(AlignResult {
-            method: Method::Inertial,
+            method: Method::InertialCoarse,
             mode: Mode::UnknownAttitude.name(),
             attitude: AttitudeEstimate::new(c, Matrix3::from_diagonal(&s.component_mul(&s)))?,
             accel_bias: Vector3::zeros(),

@@ -72,17 +72,38 @@ where
     a.solution()
 }
 
-/// Start attitude of the fine aligners: the reference (known mode) or the coarse
-/// solution from a first pass over the data (unknown mode).
+/// Start attitude of a fine method: the reference (known mode) or, in the unknown mode,
+/// the [`Aligner::start_attitude`] of its [`Method::start_method`] from a first pass over
+/// the data.
+pub fn start_attitude<I>(
+    samples: I,
+    cfg: &AlignConfig,
+    method: Method,
+) -> Result<Matrix3<f64>, AlignError>
+where
+    I: IntoIterator,
+    I::Item: Borrow<ImuSample>,
+{
+    match (&cfg.mode, method.start_method()) {
+        (Mode::KnownAttitude { reference, .. }, _) => Ok(*reference),
+        (Mode::UnknownAttitude, None) => Ok(Matrix3::identity()),
+        (Mode::UnknownAttitude, Some(start)) => {
+            let mut a = start.build(cfg, &Matrix3::identity())?;
+            for s in samples {
+                a.push(s.borrow())?;
+            }
+            a.start_attitude()
+        }
+    }
+}
+
+/// Start attitude of the static fine aligners (the coarse solution in the unknown mode).
 pub fn initial_attitude<I>(samples: I, cfg: &AlignConfig) -> Result<Matrix3<f64>, AlignError>
 where
     I: IntoIterator,
     I::Item: Borrow<ImuSample>,
 {
-    match &cfg.mode {
-        Mode::KnownAttitude { reference, .. } => Ok(*reference),
-        Mode::UnknownAttitude => Ok(coarse_from_stream(samples, cfg)?.c_b_n),
-    }
+    start_attitude(samples, cfg, Method::Traditional)
 }
 
 /// Run several aligners in one pass over a re-iterable stream (plus the coarse pass in
@@ -99,13 +120,22 @@ where
     I::Item: Borrow<ImuSample>,
 {
     cfg.validate()?;
-    let c0 = if methods.iter().any(Method::needs_start_attitude) {
-        initial_attitude(samples.clone(), cfg)?
-    } else {
-        Matrix3::identity()
+    // one first pass per distinct start method
+    let mut starts: Vec<(Option<Method>, Matrix3<f64>)> = Vec::new();
+    for m in methods {
+        let key = m.start_method();
+        if !starts.iter().any(|(k, _)| *k == key) {
+            starts.push((key, start_attitude(samples.clone(), cfg, *m)?));
+        }
+    }
+    let c0_of = |m: &Method| {
+        starts
+            .iter()
+            .find(|(k, _)| *k == m.start_method())
+            .map_or(Matrix3::identity(), |(_, c)| *c)
     };
     let mut aligners: Vec<Result<Box<dyn Aligner>, AlignError>> =
-        methods.iter().map(|m| m.build(cfg, &c0)).collect();
+        methods.iter().map(|m| m.build(cfg, &c0_of(m))).collect();
     for s in samples {
         for slot in aligners.iter_mut() {
             if let Ok(a) = slot {

@@ -49,6 +49,9 @@ pub struct TraditionalModel {
     position: PositionFix,
     velocity: ZeroVelocity,
     reference: Option<ReferenceAttitude>,
+    moving: bool,
+    method: Method,
+    g_n: Vector3<f64>,
 }
 
 pub(crate) fn mech_err(e: taraz_sins::MechanisationError) -> AlignError {
@@ -72,6 +75,24 @@ pub(crate) fn rest_point(cfg: &AlignConfig, c_b_n: &Matrix3<f64>) -> OperatingPo
 }
 
 impl TraditionalAligner {
+    /// The moving-base variant (sway, vibration): the same 15 (+3)-state model, but the
+    /// nominal state is integrated at every sample (coning and sculling across samples,
+    /// no summing), the covariance is propagated every 10 samples with `F` re-evaluated
+    /// at the current nominal attitude (the attitude really turns, so the first-estimate
+    /// rule of the static aligner does not apply) and discretised by the second-order
+    /// series. Start from the inertial-frame coarse solution at the first sample.
+    pub fn moving_base(cfg: &AlignConfig, initial: &Matrix3<f64>) -> Result<Self, AlignError> {
+        let mut c = cfg.clone();
+        c.nominal_interval = 1;
+        c.cov_interval = 10.min(cfg.update_interval);
+        let mut a = Self::new(&c, initial)?;
+        let m = a.model_mut();
+        m.moving = true;
+        m.method = Method::Inertial;
+        m.process.inner.method = taraz_filter::Discretization::SecondOrder;
+        Ok(a)
+    }
+
     /// Start from `initial` C_b^n: the reference in the known-attitude mode, the coarse
     /// solution otherwise. In the unknown mode the initial attitude σ comes from
     /// [`AlignConfig::attitude_prior_sigma`].
@@ -121,6 +142,9 @@ impl TraditionalAligner {
                 sigma_m_s: cfg.velocity_sigma,
             },
             reference,
+            moving: false,
+            method: Method::Traditional,
+            g_n: cfg.earth.gravity_n(&cfg.position),
         };
         let nominal =
             AugmentedNominal::new(SinsNominal::new(NavState::at_rest(cfg.position, attitude)));
@@ -133,11 +157,25 @@ impl FineModel<18, 0> for TraditionalModel {
     type Process = TraditionalProcess;
 
     fn method(&self) -> Method {
-        Method::Traditional
+        self.method
     }
 
     fn process(&self) -> &TraditionalProcess {
         &self.process
+    }
+
+    /// Moving base: `F` at the current nominal attitude, with the specific force of a body
+    /// that only rotates, f^b = Ĉᵀ (−g^n) (the noisy measured mean would leak heading
+    /// variance into δV, as at rest).
+    fn relinearize(&mut self, nominal: &TraditionalNominal) -> bool {
+        if !self.moving {
+            return false;
+        }
+        let c = nominal.inner.nav.attitude.c_b_n();
+        let p = &mut self.process.inner.point;
+        p.c_b_n = c;
+        p.f_b = -(c.transpose() * self.g_n);
+        true
     }
 
     fn sample(

@@ -108,3 +108,31 @@ fn static_methods_refuse_the_swaying_log() {
     let e = attitude_error(&r.attitude.attitude, &att_end);
     assert!(e.fixed_rows::<2>(0).norm() < 1e-3, "level {e:?}");
 }
+
+/// Moving-base fine alignment (inertial-frame start + 15-state EKF along the sway): the
+/// same criteria as the coarse solution, and its attitude NEES below the χ²(3) 0.9999
+/// quantile.
+#[test]
+fn moored_ship_fine_alignment() {
+    let (s, cfg) = moored_ship(300.0, 13);
+    let log = s.run().unwrap();
+    let (att_end, _, _) = s.truth(log.samples.last().unwrap().t);
+    let r = align(log.samples.iter(), &cfg, Method::Inertial).unwrap();
+    let e = attitude_error(&r.attitude.attitude, &att_end);
+    let g = cfg.earth.gravity(cfg.position.lat, cfg.position.height);
+    let wh = cfg.earth.omega_ie * cfg.position.lat.cos();
+    let vrw = VRW_M_S_SQRT_H * taraz_imu::units::MPS_PER_SQRT_H;
+    let arw = ARW_DEG_SQRT_H * taraz_imu::units::DEG_PER_SQRT_H;
+    let heading = 1.5 * 0.01 * DEG_PER_H * 3f64.sqrt() / wh + 3.0 * arw / 300f64.sqrt() / wh;
+    let level = 25.0 * MICRO_G * 3f64.sqrt() / g + 3.0 * vrw / 300f64.sqrt() / g;
+    eprintln!("fine: error {e:?} rad, σ {:?}", r.attitude.sigma());
+    assert!(e[2].abs() < heading, "heading error {:.4}°", e[2] / DEG);
+    assert!(e[0].abs() < level && e[1].abs() < level, "level {e:?}");
+    let (nees, _) = r.attitude.nees(&att_end, 1.0).unwrap();
+    assert!(nees < 21.1, "attitude NEES {nees}");
+    assert!(
+        r.diagnostics.nis_mean < 2.0 * r.diagnostics.nis_dof as f64,
+        "NIS {}",
+        r.diagnostics.nis_mean
+    );
+}

@@ -12,6 +12,12 @@
 //! displacement) and angular vibration to ω (first order: the attitude change it causes,
 //! of amplitude ω_rms/(2πf), is not fed back into f^b).
 //!
+//! Each sample carries the *mean* true rate and specific force over its interval
+//! `(t − dt, t]` (3-point Gauss–Legendre on the analytic truth), the `ImuSample`
+//! convention for increments: a strapdown integrator that treats the sample as constant over
+//! the interval (with the two-sample coning term) integrates the simulated motion without
+//! the half-sample lag of point samples.
+//!
 //! Errors ([`ImuErrorSpec`]), per sample k at interval dt, measured = (1 + s) ⊙ true + b +
 //! n, then quantised (q · round(x/q)):
 //! - b = b_fixed + b_turn-on (drawn once, σ = `bias_sigma`) + x_GM,k + b_RW,k;
@@ -542,6 +548,23 @@ impl VibrationRealised {
     }
 }
 
+/// Mean of a pair of vector functions over `(t − dt, t]` by 3-point Gauss–Legendre.
+fn gauss_legendre_3(
+    t: f64,
+    dt: f64,
+    g: impl Fn(f64) -> (Vector3<f64>, Vector3<f64>),
+) -> (Vector3<f64>, Vector3<f64>) {
+    let mid = t - 0.5 * dt;
+    let h = 0.5 * dt * (0.6f64).sqrt();
+    let (a0, b0) = g(mid);
+    let (a1, b1) = g(mid - h);
+    let (a2, b2) = g(mid + h);
+    (
+        (a0 * 8.0 + (a1 + a2) * 5.0) / 18.0,
+        (b0 * 8.0 + (b1 + b2) * 5.0) / 18.0,
+    )
+}
+
 /// Streaming simulator: an iterator of [`ImuSample`]s, constant memory.
 #[derive(Debug, Clone)]
 pub struct SimIter {
@@ -618,16 +641,21 @@ impl Iterator for SimIter {
             return None;
         }
         let t = self.scenario.t0 + self.k as f64 * self.dt;
+        // Sample k is the mean rate over (t − dt, t] (the `ImuSample` convention for
+        // increments), so integrating it as constant over the interval is exact: 3-point
+        // Gauss–Legendre on the analytic truth (error O(dt⁶ ω⁽⁶⁾), 1e-12 relative for
+        // sway; 1e-4 for vibration at a quarter of the sample rate).
         let (mut f, mut w) = match self.static_truth {
             Some(v) => v,
-            None => {
-                let (_, f, w) = self.scenario.truth(t);
+            None => gauss_legendre_3(t, self.dt, |tau| {
+                let (_, f, w) = self.scenario.truth(tau);
                 (f, w)
-            }
+            }),
         };
         for v in &self.vib {
-            w += v.eval(t, 0);
-            f += v.eval(t, 1);
+            let (vg, va) = gauss_legendre_3(t, self.dt, |tau| (v.eval(tau, 0), v.eval(tau, 1)));
+            w += vg;
+            f += va;
         }
         self.k += 1;
         Some(ImuSample {
