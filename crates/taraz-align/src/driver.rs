@@ -24,9 +24,7 @@ use crate::aligner::{Aligner, Method};
 use crate::check::Checker;
 use crate::config::AlignConfig;
 use crate::error::AlignError;
-use crate::result::{
-    observability_flags, AlignResult, AttitudeEstimate, Diagnostics, HistoryRow,
-};
+use crate::result::{observability_flags, AlignResult, AttitudeEstimate, Diagnostics, HistoryRow};
 use crate::rot::euler_from_dcm;
 
 /// Error of a `taraz_filter` step, as an alignment error.
@@ -157,7 +155,13 @@ where
         if let Some((_, step)) = &self.cache {
             self.state = self
                 .state
-                .predict_model(self.state.nominal.clone(), self.model.process(), &u, dt, step)
+                .predict_model(
+                    self.state.nominal.clone(),
+                    self.model.process(),
+                    &u,
+                    dt,
+                    step,
+                )
                 .map_err(filter_err)?;
         }
         self.n_cov = 0;

@@ -36,7 +36,9 @@ pub mod coarse;
 pub mod config;
 pub mod driver;
 pub mod error;
+pub mod policy;
 pub mod proposed;
+pub mod report;
 pub mod result;
 mod rot;
 pub mod scenario;
@@ -149,7 +151,11 @@ where
 /// Align a recorded log: run `taraz_imu`'s static detector first (thresholds from the
 /// data); moving input is refused with [`AlignError::Moving`] (naming the first disturbed
 /// interval) or, with [`MotionPolicy::TrimToQuiet`], trimmed to the longest quiet span.
-pub fn align_log(log: &ImuLog, cfg: &AlignConfig, method: Method) -> Result<AlignResult, AlignError> {
+pub fn align_log(
+    log: &ImuLog,
+    cfg: &AlignConfig,
+    method: Method,
+) -> Result<AlignResult, AlignError> {
     cfg.validate()?;
     let report = detect_static(log, &DetectorOptions::default())
         .map_err(|e| AlignError::Imu(e.to_string()))?;

@@ -358,7 +358,9 @@ impl FineModel<9, 6> for ProposedModel {
         state: ErrorState<ProposedNominal, 9>,
         options: &UpdateOptions,
     ) -> Result<(ErrorState<ProposedNominal, 9>, f64), AlignError> {
-        let (mut state, vel) = state.update_with(&self.velocity, options).map_err(filter_err)?;
+        let (mut state, vel) = state
+            .update_with(&self.velocity, options)
+            .map_err(filter_err)?;
         let mut nis = vel.nis;
         if let Some(reference) = &self.reference {
             let (s, att) = state.update_with(reference, options).map_err(filter_err)?;

@@ -289,6 +289,93 @@ pub struct MethodStats {
     pub nees_band: (f64, f64),
     /// Fraction of runs flagging each bias component unobservable.
     pub unobservable_fraction: [f64; 6],
+    /// Mean attitude NEES over runs (components with σ < 90°, see
+    /// [`MethodOutcome::attitude_nees`]).
+    pub attitude_nees_mean: f64,
+    /// Mean attitude-NEES dimension.
+    pub attitude_nees_dim: f64,
+    /// 95 % band of the mean attitude NEES for this number of runs.
+    pub attitude_nees_band: (f64, f64),
+    /// Mean reported 1σ of the attitude error ε [N, E, D], rad.
+    pub attitude_sigma: Vector3<f64>,
+}
+
+/// Mean of per-run NEES values `(nees, dim)` and the 95 % two-sided band of that mean:
+/// the sum over N runs is χ²(Σ dim), so the band is χ²₀.₀₂₅,₀.₉₇₅(Σ dim)/N. Returns
+/// (mean, mean dimension, band); NaN when there are no runs.
+pub fn nees_summary(nees: &[(f64, usize)]) -> (f64, f64, (f64, f64)) {
+    let runs = nees.len();
+    if runs == 0 {
+        return (f64::NAN, 0.0, (f64::NAN, f64::NAN));
+    }
+    let n = runs as f64;
+    let m = nees.iter().map(|x| x.0).sum::<f64>() / n;
+    let dof: usize = nees.iter().map(|x| x.1).sum();
+    let q = |p: f64| taraz_filter::chi2_quantile(p, dof as f64).unwrap_or(f64::NAN) / n;
+    (m, dof as f64 / n, (q(0.025), q(0.975)))
+}
+
+/// Across-run traces of the bias errors of one method, per update time (from the
+/// recorded histories; the shortest history sets the length).
+#[derive(Debug, Clone, PartialEq)]
+pub struct HistoryTrace {
+    /// Update times, s (of the first run).
+    pub t: Vec<f64>,
+    /// Per bias component [b_a; b_g]: across-run std (N−1) of the error, SI.
+    pub spread: [Vec<f64>; 6],
+    /// Per bias component: mean reported 1σ, SI.
+    pub mean_sigma: [Vec<f64>; 6],
+    /// Mean over the N runs of Σ_c ((b̂_c − b_c)/σ_c)² (divided by N): a χ²(6)/N-mean
+    /// when the σ are honest and the biases uncorrelated.
+    pub nees: Vec<f64>,
+    /// Number of runs.
+    pub runs: usize,
+}
+
+/// Bias-error traces over runs from their histories against the true `[b_a; b_g]`. The
+/// NEES uses the marginal variances (the diagonal the history keeps), so its χ²(6) band
+/// is exact only for uncorrelated biases. Errors when there are fewer than 2 runs.
+pub fn history_trace(
+    histories: &[&[crate::result::HistoryRow]],
+    truth: &nalgebra::Vector6<f64>,
+) -> Result<HistoryTrace, AlignError> {
+    let runs = histories.len();
+    if runs < 2 {
+        return Err(AlignError::Config(format!(
+            "history_trace needs at least 2 runs (got {runs})"
+        )));
+    }
+    let n = runs as f64;
+    let len = histories.iter().map(|h| h.len()).min().unwrap_or(0);
+    let t: Vec<f64> = histories[0].iter().take(len).map(|r| r.t).collect();
+    let mut spread: [Vec<f64>; 6] = Default::default();
+    let mut mean_sigma: [Vec<f64>; 6] = Default::default();
+    let mut nees = vec![0.0; len];
+    for k in 0..len {
+        for c in 0..6 {
+            let e: Vec<f64> = histories.iter().map(|h| h[k].bias[c] - truth[c]).collect();
+            let m = e.iter().sum::<f64>() / n;
+            let var = e.iter().map(|x| (x - m).powi(2)).sum::<f64>() / (n - 1.0);
+            spread[c].push(var.sqrt());
+            mean_sigma[c].push(histories.iter().map(|h| h[k].bias_sigma[c]).sum::<f64>() / n);
+        }
+        nees[k] = histories
+            .iter()
+            .map(|h| {
+                (0..6)
+                    .map(|c| ((h[k].bias[c] - truth[c]) / h[k].bias_sigma[c]).powi(2))
+                    .sum::<f64>()
+            })
+            .sum::<f64>()
+            / n;
+    }
+    Ok(HistoryTrace {
+        t,
+        spread,
+        mean_sigma,
+        nees,
+        runs,
+    })
 }
 
 /// Statistics over runs for one method.
@@ -309,16 +396,13 @@ pub fn method_stats(outcomes: &[&MethodOutcome]) -> MethodStats {
         }
     }
     let nees: Vec<(f64, usize)> = outcomes.iter().filter_map(|o| o.nees).collect();
-    let runs = nees.len();
-    let (nees_mean, nees_dim, nees_band) = if runs == 0 {
-        (f64::NAN, 0.0, (f64::NAN, f64::NAN))
-    } else {
-        let m = nees.iter().map(|x| x.0).sum::<f64>() / runs as f64;
-        let dof: usize = nees.iter().map(|x| x.1).sum();
-        let lo = taraz_filter::chi2_quantile(0.025, dof as f64).unwrap_or(f64::NAN) / runs as f64;
-        let hi = taraz_filter::chi2_quantile(0.975, dof as f64).unwrap_or(f64::NAN) / runs as f64;
-        (m, dof as f64 / runs as f64, (lo, hi))
-    };
+    let (nees_mean, nees_dim, nees_band) = nees_summary(&nees);
+    let att: Vec<(f64, usize)> = outcomes.iter().filter_map(|o| o.attitude_nees).collect();
+    let (attitude_nees_mean, attitude_nees_dim, attitude_nees_band) = nees_summary(&att);
+    let attitude_sigma = outcomes
+        .iter()
+        .fold(Vector3::zeros(), |a, o| a + o.result.attitude.sigma())
+        / n;
     MethodStats {
         accel_bias: stat3(&ba),
         gyro_bias: stat3(&bg),
@@ -328,5 +412,81 @@ pub fn method_stats(outcomes: &[&MethodOutcome]) -> MethodStats {
         nees_dim,
         nees_band,
         unobservable_fraction: unobs,
+        attitude_nees_mean,
+        attitude_nees_dim,
+        attitude_nees_band,
+        attitude_sigma,
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::result::HistoryRow;
+    use nalgebra::Vector6;
+
+    fn row(t: f64, bias: Vector6<f64>, sigma: f64) -> HistoryRow {
+        HistoryRow {
+            t,
+            euler: Vector3::zeros(),
+            attitude_sigma: Vector3::repeat(1e-3),
+            bias,
+            bias_sigma: Vector6::repeat(sigma),
+        }
+    }
+
+    /// Three runs (so /N, /(N−1) and no normalisation all differ) with per-run NEES
+    /// 6, 24 and 54 at σ = 1 (errors 1, 2, 3 on every component): mean 28.
+    #[test]
+    fn history_trace_nees_is_the_mean_over_runs() {
+        let truth = Vector6::repeat(5.0);
+        let runs: Vec<Vec<HistoryRow>> = [1.0, 2.0, 3.0]
+            .iter()
+            .map(|e| vec![row(1.0, truth.add_scalar(*e), 1.0), row(2.0, truth, 0.5)])
+            .collect();
+        let refs: Vec<&[HistoryRow]> = runs.iter().map(Vec::as_slice).collect();
+        let tr = history_trace(&refs, &truth).unwrap();
+        assert_eq!(tr.runs, 3);
+        assert_eq!(tr.t, vec![1.0, 2.0]);
+        assert!((tr.nees[0] - 28.0).abs() < 1e-12, "{}", tr.nees[0]);
+        assert_eq!(tr.nees[1], 0.0);
+        // across-run std of errors 1, 2, 3 (N−1): 1; mean σ 1 then 0.5
+        for c in 0..6 {
+            assert!((tr.spread[c][0] - 1.0).abs() < 1e-12);
+            assert_eq!(tr.mean_sigma[c], vec![1.0, 0.5]);
+        }
+        assert!(history_trace(&refs[..1], &truth).is_err());
+    }
+
+    #[test]
+    fn nees_summary_is_the_mean_with_the_chi2_band_of_the_mean() {
+        let (m, dim, (lo, hi)) = nees_summary(&[(6.0, 6), (3.0, 6), (9.0, 3)]);
+        assert!((m - 6.0).abs() < 1e-12, "{m}");
+        assert!((dim - 5.0).abs() < 1e-12);
+        let q = |p| taraz_filter::chi2_quantile(p, 15.0).unwrap() / 3.0;
+        assert!((lo - q(0.025)).abs() < 1e-12 && (hi - q(0.975)).abs() < 1e-12);
+        assert!(nees_summary(&[]).0.is_nan());
+    }
+
+    /// A short unknown-attitude Monte-Carlo: the attitude NEES statistics come from
+    /// `MethodOutcome::attitude_nees` (mean over runs) and the mean σ from the results.
+    #[test]
+    fn method_stats_carries_the_attitude_nees() {
+        let mut s = Scenario::paper();
+        s.duration = 20.0;
+        s.mode = ScenarioMode::UnknownAttitude;
+        let outs: Vec<RunOutcome> = (1..4).map(|k| s.run(k).unwrap()).collect();
+        let p: Vec<&MethodOutcome> = outs.iter().map(|o| &o.proposed).collect();
+        let st = method_stats(&p);
+        let att: Vec<(f64, usize)> = p.iter().filter_map(|o| o.attitude_nees).collect();
+        assert_eq!(att.len(), 3);
+        let mean = att.iter().map(|x| x.0).sum::<f64>() / 3.0;
+        assert!((st.attitude_nees_mean - mean).abs() < 1e-12 * mean.max(1.0));
+        let sig = p
+            .iter()
+            .fold(Vector3::zeros(), |a, o| a + o.result.attitude.sigma())
+            / 3.0;
+        assert!((st.attitude_sigma - sig).norm() < 1e-15);
+        assert!(st.attitude_nees_band.0 < st.attitude_nees_band.1);
     }
 }

@@ -122,10 +122,8 @@ impl TraditionalAligner {
             },
             reference,
         };
-        let nominal = AugmentedNominal::new(SinsNominal::new(NavState::at_rest(
-            cfg.position,
-            attitude,
-        )));
+        let nominal =
+            AugmentedNominal::new(SinsNominal::new(NavState::at_rest(cfg.position, attitude)));
         FineAligner::with_model(cfg, model, nominal, p)
     }
 }
@@ -165,8 +163,12 @@ impl FineModel<18, 0> for TraditionalModel {
         state: ErrorState<TraditionalNominal, 18>,
         options: &UpdateOptions,
     ) -> Result<(ErrorState<TraditionalNominal, 18>, f64), AlignError> {
-        let (state, pos) = state.update_with(&self.position, options).map_err(filter_err)?;
-        let (mut state, vel) = state.update_with(&self.velocity, options).map_err(filter_err)?;
+        let (state, pos) = state
+            .update_with(&self.position, options)
+            .map_err(filter_err)?;
+        let (mut state, vel) = state
+            .update_with(&self.velocity, options)
+            .map_err(filter_err)?;
         let mut nis = pos.nis + vel.nis;
         if let Some(reference) = &self.reference {
             let (s, att) = state.update_with(reference, options).map_err(filter_err)?;
@@ -268,6 +270,10 @@ mod tests {
         let mut u = SMatrix::<f64, 18, 1>::zeros();
         u[7] = d;
         let x = phi * u;
-        assert!((x[3] - g * d).abs() < 1e-3 * g * d, "δV_N after 1 s: {}", x[3]);
+        assert!(
+            (x[3] - g * d).abs() < 1e-3 * g * d,
+            "δV_N after 1 s: {}",
+            x[3]
+        );
     }
 }

@@ -194,7 +194,9 @@ fn unknown_heading_sigma_includes_east_gyro_bias() {
 #[test]
 fn unknown_bias_sigma_never_exceeds_prior() {
     use taraz_imu::units::{DEG_PER_H, MICRO_G as UG};
-    let mut s = short(60.0).with_grade(taraz_imu::Grade::ConsumerMems).unwrap();
+    let mut s = short(60.0)
+        .with_grade(taraz_imu::Grade::ConsumerMems)
+        .unwrap();
     s.mode = ScenarioMode::UnknownAttitude;
     s.priors.gyro_bias = 1.0 * DEG_PER_H;
     s.priors.accel_bias = 100.0 * UG;

@@ -1,0 +1,300 @@
+//! How an alignment of a recorded log is set up from the data and a few options: the
+//! filter's white noise (grade preset, given densities, or the log's own Allan deviation),
+//! the bias priors (given, else the grade's bias σ, else [`Priors::default`]), the filter
+//! timing (from the sample rate) and the span to use (static detector).
+//!
+//! Every rule is a small function with its own test in `tests/policy.rs`;
+//! [`config_for_log`] composes them. SI units throughout.
+
+use taraz_earth::Geodetic;
+use taraz_imu::allan::{allan_deviation, AllanOptions};
+use taraz_imu::detect::{detect_static, DetectorOptions};
+use taraz_imu::{Grade, ImuErrorSpec, ImuLog, SensorErrors};
+use taraz_sins::error_model::ImuNoise;
+
+use crate::config::{AlignConfig, Mode, MotionPolicy, Priors};
+use crate::error::AlignError;
+use crate::scenario::white_noise;
+
+fn imu_err(e: taraz_imu::ImuError) -> AlignError {
+    AlignError::Imu(e.to_string())
+}
+
+/// White-noise densities seen in a log, per body axis.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct DataNoise {
+    /// Gyro white-noise density per axis, rad/√s (ARW).
+    pub arw: [f64; 3],
+    /// Accelerometer white-noise density per axis, m/s/√s (VRW).
+    pub vrw: [f64; 3],
+    /// True when every axis came from the Allan −1/2 slope (else some from σ·√dt).
+    pub from_allan: bool,
+}
+
+impl DataNoise {
+    /// Largest axis of each sensor, as isotropic filter noise (conservative): (ARW, VRW).
+    pub fn max(&self) -> (f64, f64) {
+        let m = |v: &[f64; 3]| v.iter().copied().fold(0.0, f64::max);
+        (m(&self.arw), m(&self.vrw))
+    }
+}
+
+/// White-noise density of one axis of rate samples `x` at interval `dt`: the Allan
+/// deviation's −1/2-slope fit (`true`), else — when the curve has no white region, e.g. a
+/// short log — the sample σ·√dt (`false`, an upper bound: it includes every other noise).
+pub fn white_density(x: &[f64], dt: f64) -> Result<(f64, bool), AlignError> {
+    let opts = AllanOptions::default();
+    let curve = allan_deviation(x, dt, &opts).map_err(imu_err)?;
+    if let Some(w) = curve.noise_fit(opts.slope_tolerance).white {
+        return Ok((w, true));
+    }
+    let n = x.len() as f64;
+    let mean = x.iter().sum::<f64>() / n;
+    let var = x.iter().map(|v| (v - mean) * (v - mean)).sum::<f64>() / (n - 1.0).max(1.0);
+    Ok((var.sqrt() * dt.sqrt(), false))
+}
+
+/// White-noise densities of every axis of a log (see [`white_density`]).
+pub fn noise_from_data(log: &ImuLog) -> Result<DataNoise, AlignError> {
+    let mut out = DataNoise {
+        arw: [0.0; 3],
+        vrw: [0.0; 3],
+        from_allan: true,
+    };
+    for k in 0..3 {
+        let (g, ga) = white_density(&log.gyro_axis(k), log.dt)?;
+        let (a, aa) = white_density(&log.accel_axis(k), log.dt)?;
+        out.arw[k] = g;
+        out.vrw[k] = a;
+        out.from_allan &= ga && aa;
+    }
+    Ok(out)
+}
+
+/// 1σ of a preset's bias: the fixed part as its RMS over the axes, the turn-on σ and the
+/// bias instability, root-sum-squared.
+pub fn grade_bias_sigma(e: &SensorErrors) -> f64 {
+    let fixed = e.bias.norm() / 3f64.sqrt();
+    let gm = e.bias_instability.map_or(0.0, |g| g.sigma);
+    (fixed * fixed + e.bias_sigma * e.bias_sigma + gm * gm).sqrt()
+}
+
+/// Bias priors: an explicit value (m/s², rad/s) wins, else the grade's bias σ
+/// ([`grade_bias_sigma`], when > 0), else [`Priors::default`] (2000 µg, 10 °/h). The
+/// velocity prior is the default's. Errors name the field when a value is not > 0.
+pub fn priors_for(
+    grade: Option<Grade>,
+    accel_bias: Option<f64>,
+    gyro_bias: Option<f64>,
+) -> Result<Priors, AlignError> {
+    let d = Priors::default();
+    let spec = grade.map(ImuErrorSpec::preset);
+    let from_grade = |f: fn(&ImuErrorSpec) -> f64| spec.as_ref().map(f).filter(|v| *v > 0.0);
+    let a = accel_bias
+        .or_else(|| from_grade(|s| grade_bias_sigma(&s.accel)))
+        .unwrap_or(d.accel_bias);
+    let g = gyro_bias
+        .or_else(|| from_grade(|s| grade_bias_sigma(&s.gyro)))
+        .unwrap_or(d.gyro_bias);
+    for (name, v) in [("priors.accel_bias", a), ("priors.gyro_bias", g)] {
+        if !(v.is_finite() && v > 0.0) {
+            return Err(AlignError::Config(format!(
+                "{name} must be finite and > 0 (got {v})"
+            )));
+        }
+    }
+    Ok(Priors {
+        accel_bias: a,
+        gyro_bias: g,
+        velocity: d.velocity,
+    })
+}
+
+/// Filter timing in samples (see [`timing_for`]).
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub struct Timing {
+    /// Samples per covariance propagation.
+    pub cov_interval: usize,
+    /// Samples per measurement update.
+    pub update_interval: usize,
+    /// Samples per nominal step of the proposed method.
+    pub nominal_interval: usize,
+}
+
+impl Timing {
+    /// Sets the three intervals of `cfg`.
+    pub fn apply(&self, cfg: &mut AlignConfig) {
+        cfg.cov_interval = self.cov_interval;
+        cfg.update_interval = self.update_interval;
+        cfg.nominal_interval = self.nominal_interval;
+    }
+}
+
+/// Filter timing from the sample rate: covariance propagation and updates once per
+/// second of data (`round(rate)` samples, at least 1), nominal steps ten per covariance
+/// step when the per-second count is a multiple of 10, else every sample (AlignConfig
+/// requires the multiples).
+pub fn timing_for(rate_hz: f64) -> Result<Timing, AlignError> {
+    if !(rate_hz.is_finite() && rate_hz > 0.0) {
+        return Err(AlignError::Config(format!(
+            "sample rate must be finite and > 0 Hz (got {rate_hz})"
+        )));
+    }
+    let per_s = (rate_hz.round() as usize).max(1);
+    let nominal = if per_s.is_multiple_of(10) {
+        per_s / 10
+    } else {
+        1
+    };
+    Ok(Timing {
+        cov_interval: per_s,
+        update_interval: per_s,
+        nominal_interval: nominal,
+    })
+}
+
+/// Where the filter's white noise comes from.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub enum NoiseSource {
+    /// A grade preset's white noise (its bias σ also sets the priors).
+    Grade(Grade),
+    /// Given densities: ARW (rad/√s), VRW (m/s/√s).
+    Given {
+        /// Gyro ARW, rad/√s.
+        arw: f64,
+        /// Accelerometer VRW, m/s/√s.
+        vrw: f64,
+    },
+    /// The log's own Allan deviation ([`noise_from_data`]), largest axis.
+    FromData,
+}
+
+/// Which rule set the noise (for the report).
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub enum NoiseOrigin {
+    /// A grade preset.
+    Grade(Grade),
+    /// Given densities.
+    Given,
+    /// The data's Allan −1/2 slope (every axis).
+    Allan,
+    /// The data's sample σ·√dt (some axis had no white region).
+    SampleSigma,
+}
+
+/// Options of [`config_for_log`].
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct LogOptions {
+    /// Filter noise.
+    pub noise: NoiseSource,
+    /// Explicit accelerometer-bias prior 1σ, m/s².
+    pub prior_accel_bias: Option<f64>,
+    /// Explicit gyro-bias prior 1σ, rad/s.
+    pub prior_gyro_bias: Option<f64>,
+    /// Record the time history.
+    pub record_history: bool,
+}
+
+/// A configuration for a log and what went into it.
+#[derive(Debug, Clone, PartialEq)]
+pub struct LogSetup {
+    /// The aligner configuration.
+    pub config: AlignConfig,
+    /// The white noise seen in the log (always computed, for the report).
+    pub seen: DataNoise,
+    /// Which rule set the filter noise.
+    pub origin: NoiseOrigin,
+}
+
+/// The aligner configuration for `log` at `position` in `mode`: noise from
+/// `opts.noise` (a grade's white noise, the given densities, or the data's largest
+/// axis), priors from [`priors_for`] (the grade is the noise source's), timing from
+/// [`timing_for`] at the log's rate `1/dt`. The result is validated.
+pub fn config_for_log(
+    log: &ImuLog,
+    position: Geodetic,
+    mode: Mode,
+    opts: &LogOptions,
+) -> Result<LogSetup, AlignError> {
+    let seen = noise_from_data(log)?;
+    let (noise, origin, grade): (ImuNoise, NoiseOrigin, Option<Grade>) = match opts.noise {
+        NoiseSource::Grade(g) => {
+            let s = ImuErrorSpec::preset(g);
+            (
+                white_noise(s.gyro.white, s.accel.white)?,
+                NoiseOrigin::Grade(g),
+                Some(g),
+            )
+        }
+        NoiseSource::Given { arw, vrw } => {
+            for (name, v) in [("noise.arw", arw), ("noise.vrw", vrw)] {
+                if !(v.is_finite() && v > 0.0) {
+                    return Err(AlignError::Config(format!(
+                        "{name} must be finite and > 0 (got {v})"
+                    )));
+                }
+            }
+            (white_noise(arw, vrw)?, NoiseOrigin::Given, None)
+        }
+        NoiseSource::FromData => {
+            let (arw, vrw) = seen.max();
+            let origin = if seen.from_allan {
+                NoiseOrigin::Allan
+            } else {
+                NoiseOrigin::SampleSigma
+            };
+            (white_noise(arw, vrw)?, origin, None)
+        }
+    };
+    let mut config = AlignConfig::new(position, mode, noise);
+    config.priors = priors_for(grade, opts.prior_accel_bias, opts.prior_gyro_bias)?;
+    config.record_history = opts.record_history;
+    timing_for(1.0 / log.dt)?.apply(&mut config);
+    config.validate()?;
+    Ok(LogSetup {
+        config,
+        seen,
+        origin,
+    })
+}
+
+/// The span of a log the static detector accepts (sample indices `first..end`).
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub struct StaticSpan {
+    /// First sample.
+    pub first: usize,
+    /// One past the last sample.
+    pub end: usize,
+    /// True when the whole log is quiet.
+    pub whole: bool,
+}
+
+/// Runs `taraz_imu`'s static detector (thresholds from the data) on `log`: a quiet log is
+/// used whole; a disturbed one is refused with [`AlignError::Moving`] (the first disturbed
+/// interval) under [`MotionPolicy::Refuse`], or cut to the longest quiet span under
+/// [`MotionPolicy::TrimToQuiet`] ([`AlignError::Degenerate`] when there is none) — the
+/// rule of [`crate::align_log`], for callers that run several methods over the span.
+pub fn static_span(log: &ImuLog, motion: MotionPolicy) -> Result<StaticSpan, AlignError> {
+    let report = detect_static(log, &DetectorOptions::default()).map_err(imu_err)?;
+    match (report.disturbed.first(), motion) {
+        (None, _) => Ok(StaticSpan {
+            first: 0,
+            end: log.len(),
+            whole: true,
+        }),
+        (Some(m), MotionPolicy::Refuse) => Err(AlignError::Moving {
+            start: m.start,
+            end: m.stop,
+        }),
+        (Some(_), MotionPolicy::TrimToQuiet) => match report.longest_quiet {
+            Some(q) => Ok(StaticSpan {
+                first: q.first,
+                end: q.end,
+                whole: false,
+            }),
+            None => Err(AlignError::Degenerate(
+                "the static detector found no quiet span".into(),
+            )),
+        },
+    }
+}
