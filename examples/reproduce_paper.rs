@@ -4,10 +4,10 @@
 //!
 //! `cargo run --release --example reproduce_paper`
 use taraz_align::scenario::{Scenario, ScenarioMode};
-use taraz_align::units::{ARCSEC, DEG_PER_H, UG};
+use taraz_imu::units::{ARCSEC, DEG_PER_H, MICRO_G as UG};
 use taraz_align::{align_both, AlignResult};
 
-fn show(name: &str, r: &AlignResult, truth: &nalgebra::Matrix3<f64>) {
+fn show(name: &str, r: &AlignResult, truth: &taraz_sins::Attitude) {
     let s = r.bias_sigma();
     let e = r.attitude.euler_error_against(truth) / ARCSEC;
     print!("{name:<12}");
@@ -32,11 +32,11 @@ fn show(name: &str, r: &AlignResult, truth: &nalgebra::Matrix3<f64>) {
 
 fn main() -> Result<(), taraz_align::AlignError> {
     let mut scenario = Scenario::paper(); // 34.35° N, 1°/−2°/30°, 100 Hz, 600 s, tactical
-    let truth = scenario.truth_c_b_n();
+    let truth = scenario.truth();
     for mode in [scenario.mode, ScenarioMode::UnknownAttitude] {
         scenario.mode = mode;
         let cfg = scenario.config(7); // reference attitude (if any) drawn for seed 7
-        let imu = scenario.stream(7); // seeded, streaming: no Vec of samples
+        let imu = scenario.stream(7)?; // seeded, streaming: no Vec of samples
         let (trad, prop) = align_both(imu, &cfg)?;
         println!("mode {}", cfg.mode.name());
         show("traditional", &trad, &truth);

@@ -4,7 +4,7 @@
 use nalgebra::Vector3;
 use rayon::prelude::*;
 use taraz_align::scenario::{method_stats, MethodStats, RunOutcome, Scenario, ScenarioMode};
-use taraz_align::units::{DEG, UG};
+use taraz_imu::units::{ARCSEC, DEG, MICRO_G as UG};
 use taraz_filter::chi2_quantile;
 use taraz_imu::Grade;
 
@@ -92,11 +92,12 @@ fn known_attitude_tactical_reaches_white_noise_bound() {
 /// the aligners, not the formula.
 #[test]
 fn unknown_attitude_sits_at_physical_limits() {
-    let mut s = Scenario::paper().with_grade(Grade::Navigation);
+    let mut s = Scenario::paper().with_grade(Grade::Navigation).unwrap();
     s.mode = ScenarioMode::UnknownAttitude;
     s.accel_bias *= 0.25;
     s.gyro_bias *= 0.25;
     let c = s.truth_c_b_n();
+    let truth = s.truth();
     let ba_n = c * s.accel_bias;
     let bg_n = c * s.gyro_bias;
     let lat = s.position.lat;
@@ -108,7 +109,7 @@ fn unknown_attitude_sits_at_physical_limits() {
         ("traditional", &out.traditional),
         ("proposed", &out.proposed),
     ] {
-        let eps = o.result.attitude.error_against(&c);
+        let eps = o.result.attitude.error_against(&truth);
         // level: the tilt vector [ε_N, ε_E] against b_a,h/g (10 % of its magnitude; one
         // component alone can be small — here b_aE ≈ −12 µg — while second-order and
         // gyro-coupling terms of ~0.5″ remain)
@@ -169,7 +170,7 @@ fn wrong_reference_shifts_accel_bias_by_g_dtheta() {
     let nu = Vector3::new(0.01 * DEG, 0.0, 0.0);
     let mut off = base.clone();
     off.mode = ScenarioMode::KnownAttitude {
-        sigma: 0.01 * taraz_align::units::ARCSEC,
+        sigma: 0.01 * ARCSEC,
         offset: nu,
     };
     let seed = 11;

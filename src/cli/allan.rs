@@ -9,8 +9,8 @@ use serde_json::{json, Value};
 use taraz_imu::allan::{allan_log, AllanCurve, AllanOptions, NoiseFit};
 use taraz_imu::spec::units::{DEG, DEG_PER_H, MICRO_G};
 
-use super::align::LogArgs;
 use super::cli_error::{require_extension, write_json, CliError};
+use super::log_args::LogArgs;
 use super::plot::{self, AllanPlot, AllanSeries};
 
 /// Options of `taraz allan`.

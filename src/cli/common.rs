@@ -3,7 +3,7 @@
 use clap::{Args, ValueEnum};
 use nalgebra::Vector3;
 use taraz_align::scenario::{grade_from_name, Scenario, ScenarioMode};
-use taraz_align::units::{ARCSEC, DEG_PER_H, UG};
+use taraz_imu::units::{ARCSEC, DEG_PER_H, MICRO_G as UG};
 
 /// Attitude knowledge during the alignment.
 #[derive(Debug, Clone, Copy, PartialEq, Eq, ValueEnum, Default)]
@@ -63,7 +63,9 @@ impl ScenarioArgs {
         if !(self.ref_sigma_arcsec.is_finite() && self.ref_sigma_arcsec > 0.0) {
             return Err("--ref-sigma-arcsec must be > 0".into());
         }
-        let mut s = Scenario::paper().with_grade(grade);
+        let mut s = Scenario::paper()
+            .with_grade(grade)
+            .map_err(|e| e.to_string())?;
         s.duration = self.duration;
         s.mode = match self.mode {
             ModeArg::KnownAttitude => ScenarioMode::KnownAttitude {

@@ -5,9 +5,11 @@
 use clap::{Parser, Subcommand};
 
 pub mod align;
+pub mod align_output;
 pub mod allan;
 pub mod cli_error;
 pub mod common;
+pub mod log_args;
 pub mod montecarlo;
 pub mod observability;
 pub mod plot;

@@ -1,10 +1,11 @@
 //! `taraz monte-carlo`: N seeded runs of both aligners in parallel (rayon).
 
 use clap::Args;
+use nalgebra::Vector6;
 use rayon::prelude::*;
 use serde_json::{json, Value};
-use taraz_align::scenario::{method_stats, MethodStats, RunOutcome};
-use taraz_align::units::{DEG_PER_H, UG};
+use taraz_align::scenario::{history_trace, method_stats, MethodStats, RunOutcome};
+use taraz_imu::units::{DEG, DEG_PER_H, MICRO_G as UG};
 
 use super::common::{arcsec, deg_h, ug, ScenarioArgs};
 
@@ -35,55 +36,46 @@ pub struct MonteCarloArgs {
 
 /// The Monte-Carlo plot data of one method: per update time, the across-run std of each
 /// bias error, the mean reported σ, the white-noise bound (VRW/√t, ARW/√t) and the mean
-/// NEES. The NEES here uses the marginal variances (diagonal of the bias covariance, the
-/// only part a history row keeps), so its χ² band is exact only for uncorrelated biases —
-/// close to the case at rest with a known attitude, where the bias covariance is nearly
-/// diagonal.
+/// NEES with its χ²(6) band — computed by `taraz_align::scenario::history_trace`.
 fn mc_plot(
     s: &taraz_align::scenario::Scenario,
     outs: &[RunOutcome],
     method: &str,
 ) -> Result<super::plot::McPlot, String> {
-    let pick = |o: &RunOutcome| {
-        if method == "proposed" {
-            o.proposed.result.history.clone()
-        } else {
-            o.traditional.result.history.clone()
-        }
-    };
-    let hists: Vec<Vec<taraz_align::HistoryRow>> = outs
+    let hists: Vec<&[taraz_align::HistoryRow]> = outs
         .iter()
-        .map(|o| pick(o).ok_or_else(|| "no history recorded".to_string()))
+        .map(|o| {
+            let m = if method == "proposed" {
+                &o.proposed
+            } else {
+                &o.traditional
+            };
+            m.result
+                .history
+                .as_deref()
+                .ok_or_else(|| "no history recorded".to_string())
+        })
         .collect::<Result<_, _>>()?;
-    let len = hists.iter().map(Vec::len).min().unwrap_or(0);
-    let runs = hists.len() as f64;
-    let truth = [
+    let truth = Vector6::new(
         s.accel_bias[0],
         s.accel_bias[1],
         s.accel_bias[2],
         s.gyro_bias[0],
         s.gyro_bias[1],
         s.gyro_bias[2],
-    ];
-    let t: Vec<f64> = (0..len).map(|k| hists[0][k].t).collect();
+    );
+    let tr = history_trace(&hists, &truth).map_err(|e| e.to_string())?;
     let mut components = Vec::new();
     for c in 0..6 {
         let (scale, unit, density) = if c < 3 {
-            (UG, "µg", s.noise.vrw)
+            (UG, "µg", s.noise.accel_vrw()[c])
         } else {
-            (DEG_PER_H, "°/h", s.noise.arw)
+            (DEG_PER_H, "°/h", s.noise.gyro_arw()[c - 3])
         };
-        let mut spread = Vec::with_capacity(len);
-        let mut mean_sigma = Vec::with_capacity(len);
-        let mut bound = Vec::with_capacity(len);
-        for k in 0..len {
-            let e: Vec<f64> = hists.iter().map(|h| h[k].bias[c] - truth[c]).collect();
-            let m = e.iter().sum::<f64>() / runs;
-            let var = e.iter().map(|x| (x - m).powi(2)).sum::<f64>() / (runs - 1.0);
-            spread.push(var.sqrt() / scale);
-            mean_sigma.push(hists.iter().map(|h| h[k].bias_sigma[c]).sum::<f64>() / runs / scale);
-            bound.push(density / t[k].max(f64::MIN_POSITIVE).sqrt() / scale);
-        }
+        let bound =
+            tr.t.iter()
+                .map(|t| density / t.max(f64::MIN_POSITIVE).sqrt() / scale)
+                .collect();
         components.push(super::plot::McComponent {
             name: format!(
                 "{} bias {}",
@@ -91,35 +83,20 @@ fn mc_plot(
                 ["x", "y", "z"][c % 3]
             ),
             unit: unit.to_string(),
-            spread,
-            mean_sigma,
+            spread: tr.spread[c].iter().map(|v| v / scale).collect(),
+            mean_sigma: tr.mean_sigma[c].iter().map(|v| v / scale).collect(),
             bound,
         });
     }
-    let nees: Vec<f64> = (0..len)
-        .map(|k| {
-            hists
-                .iter()
-                .map(|h| {
-                    (0..6)
-                        .map(|c| ((h[k].bias[c] - truth[c]) / h[k].bias_sigma[c]).powi(2))
-                        .sum::<f64>()
-                })
-                .sum::<f64>()
-                / runs
-        })
-        .collect();
-    let nees_band = taraz_filter::nees_band(6, hists.len(), 0.95).map_err(|e| e.to_string())?;
+    let nees_band = taraz_filter::nees_band(6, tr.runs, 0.95).map_err(|e| e.to_string())?;
     Ok(super::plot::McPlot {
         title: format!(
             "Monte Carlo, {} runs — {method} aligner, {} grade, {:.0} s",
-            hists.len(),
-            s.grade,
-            s.duration
+            tr.runs, s.grade, s.duration
         ),
-        t,
+        t: tr.t,
         components,
-        nees,
+        nees: tr.nees,
         nees_band,
         nees_dof: 6.0,
     })
@@ -139,6 +116,10 @@ fn stats_json(m: &MethodStats) -> Value {
         "nees_dim": m.nees_dim,
         "nees_band": [m.nees_band.0, m.nees_band.1],
         "unobservable_fraction": m.unobservable_fraction,
+        "attitude_nees_mean": m.attitude_nees_mean,
+        "attitude_nees_dim": m.attitude_nees_dim,
+        "attitude_nees_band": [m.attitude_nees_band.0, m.attitude_nees_band.1],
+        "attitude_sigma_deg": (m.attitude_sigma / DEG).as_slice(),
     })
 }
 
@@ -186,8 +167,19 @@ fn print_stats(name: &str, m: &MethodStats, truth_a: &[f64; 3], truth_g: &[f64; 
         );
     }
     println!(
-        "  mean NEES {:.3} (dim {:.1}), 95 % band [{:.3}, {:.3}]\n",
+        "  mean NEES {:.3} (dim {:.1}), 95 % band [{:.3}, {:.3}]",
         m.nees_mean, m.nees_dim, m.nees_band.0, m.nees_band.1
+    );
+    let a = m.attitude_sigma / DEG;
+    println!(
+        "  attitude: mean σ (N, E, D) [{:.3e}, {:.3e}, {:.3e}]°, mean NEES {:.3} (dim {:.1}), 95 % band [{:.3}, {:.3}]\n",
+        a[0],
+        a[1],
+        a[2],
+        m.attitude_nees_mean,
+        m.attitude_nees_dim,
+        m.attitude_nees_band.0,
+        m.attitude_nees_band.1
     );
 }
 

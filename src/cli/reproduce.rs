@@ -3,7 +3,7 @@
 use clap::Args;
 use serde_json::{json, Value};
 use taraz_align::scenario::{MethodOutcome, Scenario, PAPER_TABLE2, PAPER_TABLE3};
-use taraz_align::units::{ARCSEC, DEG_PER_H, UG};
+use taraz_imu::units::{ARCSEC, DEG_PER_H, DEG_PER_SQRT_H, MICRO_G as UG, MPS_PER_SQRT_H};
 
 use super::common::{arcsec, deg_h, mode_name, ug, ScenarioArgs};
 
@@ -30,7 +30,7 @@ fn method_json(o: &MethodOutcome) -> Value {
         "accel_bias_sigma_ug": ug(&sa),
         "gyro_bias_sigma_deg_h": deg_h(&sg),
         "attitude_error_arcsec": arcsec(&o.euler_error),
-        "attitude_sigma_arcsec": arcsec(&r.attitude.cov.diagonal().map(|v| v.max(0.0).sqrt())),
+        "attitude_sigma_arcsec": arcsec(&r.attitude.sigma()),
         "observable": { "accel": &obs[0..3], "gyro": &obs[3..6] },
         "nees": o.nees.map(|x| x.0),
         "nees_dim": o.nees.map(|x| x.1),
@@ -47,8 +47,8 @@ pub fn scenario_json(s: &Scenario, args: &ScenarioArgs) -> Value {
         "latitude_deg": lat, "longitude_deg": lon, "height_m": h,
         "euler_deg": [s.euler[0].to_degrees(), s.euler[1].to_degrees(), s.euler[2].to_degrees()],
         "rate_hz": s.rate_hz, "duration_s": s.duration, "grade": s.grade,
-        "arw_deg_sqrt_h": s.noise.arw / taraz_align::units::DEG_PER_SQRT_H,
-        "vrw_m_s_sqrt_h": s.noise.vrw / taraz_align::units::MPS_PER_SQRT_H,
+        "arw_deg_sqrt_h": s.noise.gyro_arw().max() / DEG_PER_SQRT_H,
+        "vrw_m_s_sqrt_h": s.noise.accel_vrw().max() / MPS_PER_SQRT_H,
         "mode": mode_name(args.mode),
         "reference_sigma_arcsec": match args.mode {
             super::common::ModeArg::KnownAttitude => Some(args.ref_sigma_arcsec),
@@ -175,8 +175,8 @@ pub fn run(args: &ReproduceArgs) -> Result<(), String> {
     println!(
         "IMU: {} white noise, ARW {:.4} °/√h, VRW {:.4} m/s/√h; mode {}{}",
         s.grade,
-        s.noise.arw / taraz_align::units::DEG_PER_SQRT_H,
-        s.noise.vrw / taraz_align::units::MPS_PER_SQRT_H,
+        s.noise.gyro_arw().max() / DEG_PER_SQRT_H,
+        s.noise.accel_vrw().max() / MPS_PER_SQRT_H,
         mode_name(args.scenario.mode),
         match args.scenario.mode {
             super::common::ModeArg::KnownAttitude => format!(

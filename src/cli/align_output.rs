@@ -1,0 +1,452 @@
+//! Output of `taraz align`: the text report, the JSON document and the time-history plot,
+//! formatted from `taraz_align::report::MethodReport` (SI inside; degrees, µg and °/h
+//! here only).
+
+use std::path::Path;
+
+use nalgebra::Matrix3;
+use serde_json::{json, Value};
+use taraz_align::policy::{DataNoise, NoiseOrigin};
+use taraz_align::report::{euler_sigma, MethodReport};
+use taraz_align::{AlignError, Method};
+use taraz_imu::units::{DEG, DEG_PER_H, DEG_PER_SQRT_H, MICRO_G, MPS_PER_SQRT_H};
+use taraz_sins::Attitude;
+
+use super::align::AlignArgs;
+use super::cli_error::CliError;
+use super::plot::{self, AlignPlot, Series};
+
+/// Truth of a simulated log (what `taraz simulate --truth` writes).
+#[derive(Debug, Clone, PartialEq)]
+pub struct Truth {
+    /// Roll, pitch, yaw, degrees.
+    pub attitude_deg: [f64; 3],
+    /// Accelerometer bias, µg (body).
+    pub accel_bias_ug: [f64; 3],
+    /// Gyro bias, °/h (body).
+    pub gyro_bias_deg_h: [f64; 3],
+}
+
+impl Truth {
+    /// Reads a truth JSON file.
+    pub fn load(path: &Path) -> Result<Truth, CliError> {
+        let name = path.display().to_string();
+        let text = std::fs::read_to_string(path)
+            .map_err(|e| CliError::usage(format!("cannot read {name}: {e}")))?;
+        let v: Value = serde_json::from_str(&text)
+            .map_err(|e| CliError::usage(format!("{name}: not valid JSON: {e}")))?;
+        let arr = |key: &str| -> Result<[f64; 3], CliError> {
+            let a = v[key].as_array().filter(|a| a.len() == 3).ok_or_else(|| {
+                CliError::usage(format!("{name}: '{key}' must be an array of 3 numbers"))
+            })?;
+            let mut out = [0.0; 3];
+            for (o, x) in out.iter_mut().zip(a) {
+                *o = x
+                    .as_f64()
+                    .ok_or_else(|| CliError::usage(format!("{name}: '{key}' must hold numbers")))?;
+            }
+            Ok(out)
+        };
+        let att = &v["attitude_deg"];
+        let get = |k: &str| {
+            att[k].as_f64().ok_or_else(|| {
+                CliError::usage(format!("{name}: 'attitude_deg.{k}' must be a number"))
+            })
+        };
+        Ok(Truth {
+            attitude_deg: [get("roll")?, get("pitch")?, get("heading")?],
+            accel_bias_ug: arr("accel_bias_ug")?,
+            gyro_bias_deg_h: arr("gyro_bias_deg_h")?,
+        })
+    }
+}
+/// What one method gave: its judged report, or why it failed.
+pub type Outcome = (Method, Result<MethodReport, AlignError>);
+
+/// Everything the report needs besides the methods' outcomes.
+pub struct Context<'a> {
+    /// The options.
+    pub args: &'a AlignArgs,
+    /// Log file name.
+    pub source: String,
+    /// First and last time stamp and sample count of the whole log.
+    pub full_span: (f64, f64, usize),
+    /// Sample rate, Hz.
+    pub rate: f64,
+    /// First and last time stamp of the span used.
+    pub window: (f64, f64),
+    /// Samples used.
+    pub samples: usize,
+    /// How the span was chosen.
+    pub how: &'static str,
+    /// White noise seen in the span.
+    pub seen: DataNoise,
+    /// Filter (ARW rad/√s, VRW m/s/√s).
+    pub noise: (f64, f64),
+    /// Which rule set the filter noise.
+    pub origin: NoiseOrigin,
+    /// Given attitude, degrees.
+    pub known: Option<[f64; 3]>,
+    /// Truth file contents.
+    pub truth: Option<Truth>,
+    /// Priors (m/s², rad/s).
+    pub priors: (f64, f64),
+}
+
+fn noise_how(o: &NoiseOrigin) -> String {
+    match o {
+        NoiseOrigin::Grade(g) => format!("grade {}", g.name()),
+        NoiseOrigin::Given => "given (--arw, --vrw)".into(),
+        NoiseOrigin::Allan => "from the data (Allan deviation, largest axis)".into(),
+        NoiseOrigin::SampleSigma => "from the data (sample σ·√dt, largest axis)".into(),
+    }
+}
+
+fn arw_h(x: f64) -> f64 {
+    x / DEG_PER_SQRT_H
+}
+
+fn vrw_h(x: f64) -> f64 {
+    x / MPS_PER_SQRT_H
+}
+
+fn fmt_opt(v: Option<f64>, prec: usize) -> String {
+    match v {
+        Some(x) => format!("{x:.prec$}"),
+        None => "—".into(),
+    }
+}
+
+fn scaled(v: &[Option<f64>; 3], scale: f64) -> [Option<f64>; 3] {
+    v.map(|x| x.map(|x| x / scale))
+}
+
+fn deg3(v: &nalgebra::Vector3<f64>) -> [f64; 3] {
+    [v[0] / DEG, v[1] / DEG, v[2] / DEG]
+}
+
+/// Prints the text report (failed methods with their reason).
+pub fn print_report(ctx: &Context, outcomes: &[Outcome]) {
+    let a = ctx.args;
+    let mode = if ctx.known.is_some() {
+        "known attitude (calibration)"
+    } else {
+        "unknown attitude (field alignment)"
+    };
+    println!("taraz align: {} — {mode}", ctx.source);
+    println!(
+        "  site: lat {:.6}°, lon {:.6}°, h {:.1} m",
+        a.lat, a.lon, a.height
+    );
+    if let Some([r, p, y]) = ctx.known {
+        println!(
+            "  given attitude: roll {r}°, pitch {p}°, yaw {y}° (1σ {}°)",
+            a.attitude_sigma
+        );
+    }
+    println!(
+        "  log: {} samples at {:.2} Hz, t = {:.3} .. {:.3} s",
+        ctx.full_span.2, ctx.rate, ctx.full_span.0, ctx.full_span.1
+    );
+    println!(
+        "  quiet span used: t = {:.3} .. {:.3} s ({:.1} s, {} samples; {})",
+        ctx.window.0,
+        ctx.window.1,
+        ctx.window.1 - ctx.window.0,
+        ctx.samples,
+        ctx.how
+    );
+    let s = &ctx.seen;
+    println!(
+        "  white noise seen in the data: ARW x {:.4} y {:.4} z {:.4} °/√h; VRW x {:.4} y {:.4} z {:.4} m/s/√h",
+        arw_h(s.arw[0]), arw_h(s.arw[1]), arw_h(s.arw[2]),
+        vrw_h(s.vrw[0]), vrw_h(s.vrw[1]), vrw_h(s.vrw[2]),
+    );
+    println!(
+        "  filter noise: ARW {:.4} °/√h, VRW {:.4} m/s/√h ({}); priors: accel bias {} µg, gyro bias {} °/h",
+        arw_h(ctx.noise.0),
+        vrw_h(ctx.noise.1),
+        noise_how(&ctx.origin),
+        plot::sig3(ctx.priors.0 / MICRO_G),
+        plot::sig3(ctx.priors.1 / DEG_PER_H)
+    );
+    for (m, out) in outcomes {
+        println!();
+        println!("[{}]", m.name());
+        let r = match out {
+            Ok(r) => r,
+            Err(e) => {
+                println!("  failed: {e}");
+                continue;
+            }
+        };
+        let att = r.attitude();
+        let sig = deg3(&r.euler_sigma);
+        for (i, name) in ["roll", "pitch", "heading"].iter().enumerate() {
+            let est = match att[i] {
+                Some(v) => format!("{:>12.5}°", v / DEG),
+                None => format!("{:>12} (raw {:.2}°, unreliable)", "—", r.euler[2] / DEG),
+            };
+            println!("  {name:<8} {est}  ± {:.5}° (1σ)", sig[i]);
+        }
+        if r.accel_bias_sigma.iter().any(Option::is_some) {
+            let (ab, abs) = (
+                scaled(&r.accel_bias, MICRO_G),
+                scaled(&r.accel_bias_sigma, MICRO_G),
+            );
+            let (gb, gbs) = (
+                scaled(&r.gyro_bias, DEG_PER_H),
+                scaled(&r.gyro_bias_sigma, DEG_PER_H),
+            );
+            for (i, ax) in ["x", "y", "z"].iter().enumerate() {
+                let (v, s) = (fmt_opt(ab[i], 2), fmt_opt(abs[i], 2));
+                println!("  accel bias {ax}: {v:>10} µg  ± {s} µg");
+            }
+            for (i, ax) in ["x", "y", "z"].iter().enumerate() {
+                let (v, s) = (fmt_opt(gb[i], 4), fmt_opt(gbs[i], 4));
+                println!("  gyro bias {ax}:  {v:>10} °/h ± {s} °/h");
+            }
+        }
+        println!("  observability:");
+        for v in &r.verdicts {
+            println!("    {}: {}", v.component.name(), v.reason);
+        }
+        if let Some(d) = &r.diagnostics {
+            println!(
+                "  filter: {} updates, mean NIS {:.3} (dof {})",
+                d.updates, d.nis_mean, d.nis_dof
+            );
+        }
+        if let Some(t) = &ctx.truth {
+            let e = errors_against(r, t);
+            println!(
+                "  against the truth: attitude error [{}]°, accel bias error [{}] µg, gyro bias error [{}] °/h",
+                join_opt(&e.0, 5),
+                join_opt(&e.1, 2),
+                join_opt(&e.2, 4)
+            );
+        }
+    }
+}
+
+fn join_opt(v: &[Option<f64>; 3], prec: usize) -> String {
+    v.iter()
+        .map(|x| fmt_opt(*x, prec))
+        .collect::<Vec<_>>()
+        .join(", ")
+}
+
+fn wrap_deg(a: f64) -> f64 {
+    (a + 180.0).rem_euclid(360.0) - 180.0
+}
+
+type Errors = ([Option<f64>; 3], [Option<f64>; 3], [Option<f64>; 3]);
+
+fn errors_against(r: &MethodReport, t: &Truth) -> Errors {
+    let att = r.attitude();
+    let (ab, gb) = (
+        scaled(&r.accel_bias, MICRO_G),
+        scaled(&r.gyro_bias, DEG_PER_H),
+    );
+    let mut e: Errors = ([None; 3], [None; 3], [None; 3]);
+    for i in 0..3 {
+        e.0[i] = att[i].map(|v| wrap_deg(v / DEG - t.attitude_deg[i]));
+        e.1[i] = ab[i].map(|v| v - t.accel_bias_ug[i]);
+        e.2[i] = gb[i].map(|v| v - t.gyro_bias_deg_h[i]);
+    }
+    e
+}
+
+fn method_json(r: &MethodReport, truth: Option<&Truth>) -> Value {
+    let mut obs = serde_json::Map::new();
+    for v in &r.verdicts {
+        obs.insert(
+            v.component.name().replace(' ', "_"),
+            json!({ "observable": v.observable, "reason": v.reason.to_string() }),
+        );
+    }
+    let att = r.attitude().map(|x| x.map(|v| v / DEG));
+    let sig = deg3(&r.euler_sigma);
+    let mut out = json!({
+        "method": r.method.name(),
+        "attitude_deg": { "roll": att[0], "pitch": att[1], "heading": att[2] },
+        "attitude_sigma_deg": { "roll": sig[0], "pitch": sig[1], "heading": sig[2] },
+        "heading_raw_deg": r.euler[2] / DEG,
+        "accel_bias_ug": scaled(&r.accel_bias, MICRO_G),
+        "accel_bias_ug_sigma": scaled(&r.accel_bias_sigma, MICRO_G),
+        "gyro_bias_deg_h": scaled(&r.gyro_bias, DEG_PER_H),
+        "gyro_bias_deg_h_sigma": scaled(&r.gyro_bias_sigma, DEG_PER_H),
+        "observability": Value::Object(obs),
+    });
+    if let Some(d) = &r.diagnostics {
+        out["filter"] =
+            json!({ "updates": d.updates, "nis_mean": d.nis_mean, "nis_dof": d.nis_dof });
+    }
+    if let Some(t) = truth {
+        let e = errors_against(r, t);
+        out["error_against_truth"] = json!({
+            "attitude_deg": e.0, "accel_bias_ug": e.1, "gyro_bias_deg_h": e.2,
+        });
+    }
+    out
+}
+
+/// The JSON document: the last successful filter method's (else the first successful)
+/// report at the top level, the settings, and every method under `methods` (a failed one
+/// as `{ "method", "error" }`).
+pub fn to_json(ctx: &Context, outcomes: &[Outcome]) -> Value {
+    let a = ctx.args;
+    let s = &ctx.seen;
+    let settings = json!({
+        "log": ctx.source,
+        "format": format!("{:?}", a.input.format).to_lowercase(),
+        "columns": a.input.columns,
+        "gyro_units": a.input.gyro_units,
+        "accel_units": a.input.accel_units,
+        "angle_units": a.input.angle_units,
+        "increments": a.input.increments,
+        "axes": a.input.axes,
+        "lat_deg": a.lat, "lon_deg": a.lon, "height_m": a.height,
+        "method": a.method,
+        "mode": if ctx.known.is_some() { "known-attitude" } else { "unknown-attitude" },
+        "attitude_given_deg": ctx.known,
+        "attitude_sigma_deg": ctx.known.map(|_| a.attitude_sigma),
+        "noise": noise_how(&ctx.origin),
+        "filter_arw_deg_sqrt_h": arw_h(ctx.noise.0),
+        "filter_vrw_m_s_sqrt_h": vrw_h(ctx.noise.1),
+        "prior_accel_bias_ug": ctx.priors.0 / MICRO_G,
+        "prior_gyro_bias_deg_h": ctx.priors.1 / DEG_PER_H,
+        "window": a.window,
+        "auto_window": a.auto_window,
+        "span_selection": ctx.how,
+    });
+    let ok: Vec<&MethodReport> = outcomes
+        .iter()
+        .filter_map(|(_, r)| r.as_ref().ok())
+        .collect();
+    let first = ok
+        .iter()
+        .rev()
+        .find(|r| r.method != Method::Coarse)
+        .or_else(|| ok.first());
+    let mut top = match first {
+        Some(r) => method_json(r, ctx.truth.as_ref()),
+        None => json!({}),
+    };
+    top["settings"] = settings;
+    top["window_s"] = json!([ctx.window.0, ctx.window.1]);
+    top["samples_used"] = json!(ctx.samples);
+    top["log_span_s"] = json!([ctx.full_span.0, ctx.full_span.1]);
+    top["log_samples"] = json!(ctx.full_span.2);
+    top["rate_hz"] = json!(ctx.rate);
+    top["white_noise_seen"] = json!({
+        "arw_deg_sqrt_h": s.arw.map(arw_h),
+        "vrw_m_s_sqrt_h": s.vrw.map(vrw_h),
+        "from_allan": s.from_allan,
+    });
+    if let Some(t) = &ctx.truth {
+        top["truth"] = json!({
+            "attitude_deg": t.attitude_deg, "accel_bias_ug": t.accel_bias_ug,
+            "gyro_bias_deg_h": t.gyro_bias_deg_h,
+        });
+    }
+    let mut all = serde_json::Map::new();
+    for (m, out) in outcomes {
+        let v = match out {
+            Ok(r) => method_json(r, ctx.truth.as_ref()),
+            Err(e) => json!({ "method": m.name(), "error": e.to_string() }),
+        };
+        all.insert(m.name().to_string(), v);
+    }
+    top["methods"] = Value::Object(all);
+    top
+}
+
+/// Plot data of a report's history: attitude (or its error against the truth) and the
+/// six biases with ±3σ.
+pub fn plot_data(ctx: &Context, rep: &MethodReport) -> Result<AlignPlot, CliError> {
+    let hist = rep.history.as_deref().unwrap_or(&[]);
+    if hist.is_empty() {
+        return Err(CliError::usage(
+            "--plot: the filter recorded no history (log shorter than one update interval)",
+        ));
+    }
+    let t: Vec<f64> = hist.iter().map(|h| h.t).collect();
+    let truth = ctx.truth.as_ref();
+    let mut panels = Vec::new();
+    for (i, name) in ["roll", "pitch", "heading"].iter().enumerate() {
+        let (values, unit, label, scale) = match truth {
+            Some(tr) => (
+                hist.iter()
+                    .map(|h| wrap_deg(h.euler[i] / DEG - tr.attitude_deg[i]) * 3600.0)
+                    .collect::<Vec<_>>(),
+                "arcsec",
+                format!("{name} error"),
+                3600.0,
+            ),
+            None => (
+                hist.iter().map(|h| h.euler[i] / DEG).collect(),
+                "deg",
+                name.to_string(),
+                1.0,
+            ),
+        };
+        // ε (NED) σ mapped to Euler σ through the Jacobian at each row's attitude.
+        let sigma: Vec<f64> = hist
+            .iter()
+            .map(|h| {
+                let cov =
+                    Matrix3::from_diagonal(&h.attitude_sigma.component_mul(&h.attitude_sigma));
+                let a = Attitude::from_euler(h.euler[0], h.euler[1], h.euler[2]);
+                euler_sigma(&a, &cov)[i] / DEG * scale
+            })
+            .collect();
+        panels.push(Series {
+            title: label,
+            unit: unit.into(),
+            center: values,
+            sigma,
+            truth: truth.map(|_| 0.0),
+            center_is_error: truth.is_some(),
+        });
+    }
+    for k in 0..6 {
+        let (scale, unit, tv, kind) = if k < 3 {
+            (
+                MICRO_G,
+                "µg",
+                truth.map(|t| t.accel_bias_ug[k]),
+                "accel bias",
+            )
+        } else {
+            (
+                DEG_PER_H,
+                "°/h",
+                truth.map(|t| t.gyro_bias_deg_h[k - 3]),
+                "gyro bias",
+            )
+        };
+        panels.push(Series {
+            title: format!("{kind} {}", ["x", "y", "z"][k % 3]),
+            unit: unit.into(),
+            center: hist.iter().map(|h| h.bias[k] / scale).collect(),
+            sigma: hist.iter().map(|h| h.bias_sigma[k] / scale).collect(),
+            truth: tv,
+            center_is_error: false,
+        });
+    }
+    let name = Path::new(&ctx.source)
+        .file_name()
+        .map(|n| n.to_string_lossy().into_owned())
+        .unwrap_or_else(|| ctx.source.clone());
+    let mode = if ctx.known.is_some() {
+        "known attitude"
+    } else {
+        "unknown attitude"
+    };
+    Ok(AlignPlot {
+        title: format!("{name} — {} method, {mode}", rep.method.name()),
+        t,
+        panels,
+    })
+}

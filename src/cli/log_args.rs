@@ -1,0 +1,117 @@
+//! How to read an IMU log (shared by `align` and `allan`): format, columns, units,
+//! increments, axis remapping, gaps.
+
+use std::io::BufReader;
+use std::path::PathBuf;
+
+use clap::{Args, ValueEnum};
+use taraz_imu::io::{AccelUnit, AngleUnit, ColumnNames, GyroUnit, ImuReader, ReadOptions};
+use taraz_imu::{AxisMap, DataForm, ImuLog};
+
+use super::cli_error::CliError;
+
+/// File format of an IMU log.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, ValueEnum, Default)]
+pub enum LogFormat {
+    /// CSV (or `;`/tab/space separated) with a header naming the columns.
+    #[default]
+    Csv,
+    /// KF-GINS text: `t dθx dθy dθz dvx dvy dvz` (s, rad, m/s), no header.
+    Kfgins,
+}
+
+/// How to read an IMU log (shared by `align` and `allan`).
+#[derive(Debug, Clone, Args)]
+pub struct LogArgs {
+    /// IMU log file (CSV with a header, or KF-GINS text with --format kfgins).
+    #[arg(value_name = "LOG")]
+    pub log: PathBuf,
+    /// Log format.
+    #[arg(long, value_enum, default_value_t = LogFormat::Csv)]
+    pub format: LogFormat,
+    /// Explicit column names `TIME,GX,GY,GZ,AX,AY,AZ` (default: recognised header names).
+    #[arg(long, value_name = "T,GX,GY,GZ,AX,AY,AZ")]
+    pub columns: Option<String>,
+    /// Unit of the gyro columns: rad/s, deg/s, deg/h (default: from the column suffix, else rad/s).
+    #[arg(long, value_name = "UNIT")]
+    pub gyro_units: Option<String>,
+    /// Unit of the accelerometer columns: m/s2, g (default: from the suffix, else m/s2).
+    #[arg(long, value_name = "UNIT")]
+    pub accel_units: Option<String>,
+    /// Unit of angle-increment columns: rad, deg (with --increments).
+    #[arg(long, value_name = "UNIT")]
+    pub angle_units: Option<String>,
+    /// The gyro/accelerometer columns hold increments Δθ (rad), Δv (m/s) per sample.
+    #[arg(long)]
+    pub increments: bool,
+    /// Sensor-to-body axes: frd (default), rfu, flu, or x=±a,y=±b,z=±c.
+    #[arg(long, value_name = "MAP", default_value = "frd")]
+    pub axes: String,
+    /// Accept time gaps larger than 1.5 × the nominal interval.
+    #[arg(long)]
+    pub allow_gaps: bool,
+}
+
+impl LogArgs {
+    /// Reader options from the flags.
+    pub fn read_options(&self) -> Result<ReadOptions, CliError> {
+        let mut opts = ReadOptions {
+            axis_map: self.axes.parse::<AxisMap>()?,
+            ..ReadOptions::default()
+        };
+        if let Some(u) = &self.gyro_units {
+            opts.gyro_unit = Some(u.parse::<GyroUnit>()?);
+        }
+        if let Some(u) = &self.accel_units {
+            opts.accel_unit = Some(u.parse::<AccelUnit>()?);
+        }
+        if let Some(u) = &self.angle_units {
+            opts.angle_unit = Some(u.parse::<AngleUnit>()?);
+        }
+        if self.increments {
+            opts.form = Some(DataForm::Increment);
+        }
+        if let Some(c) = &self.columns {
+            let parts: Vec<String> = c.split(',').map(|s| s.trim().to_string()).collect();
+            if parts.len() != 7 || parts.iter().any(String::is_empty) {
+                return Err(CliError::usage(format!(
+                    "--columns '{c}' has {} names, expected 7: TIME,GX,GY,GZ,AX,AY,AZ",
+                    parts.len()
+                )));
+            }
+            opts.columns = Some(ColumnNames {
+                time: parts[0].clone(),
+                gyro: [parts[1].clone(), parts[2].clone(), parts[3].clone()],
+                accel: [parts[4].clone(), parts[5].clone(), parts[6].clone()],
+            });
+        }
+        if self.format == LogFormat::Kfgins && (self.columns.is_some() || self.increments) {
+            return Err(CliError::usage(
+                "--columns and --increments apply to CSV logs; KF-GINS logs are always increments",
+            ));
+        }
+        opts.timing.allow_gaps = self.allow_gaps;
+        Ok(opts)
+    }
+
+    /// Reads and validates the whole log.
+    pub fn load(&self) -> Result<ImuLog, CliError> {
+        let opts = self.read_options()?;
+        let name = self.log.display().to_string();
+        let file = std::fs::File::open(&self.log)
+            .map_err(|e| CliError::usage(format!("cannot open {name}: {e}")))?;
+        let src = BufReader::new(file);
+        let log = match self.format {
+            LogFormat::Csv => ImuReader::csv(src, opts)?.collect_log(&name),
+            LogFormat::Kfgins => ImuReader::kf_gins(src, opts)?.collect_log(&name),
+        }
+        .map_err(|e| CliError::from(e).context(&name))?;
+        if log.len() < 2 {
+            return Err(CliError::usage(format!(
+                "{name}: {} sample(s), expected at least 2",
+                log.len()
+            )));
+        }
+        Ok(log)
+    }
+}
