@@ -4,8 +4,8 @@
 //!
 //! `cargo run --release --example reproduce_paper`
 use taraz_align::scenario::{Scenario, ScenarioMode};
-use taraz_imu::units::{ARCSEC, DEG_PER_H, MICRO_G as UG};
 use taraz_align::{align_both, AlignResult};
+use taraz_imu::units::{ARCSEC, DEG_PER_H, MICRO_G as UG};
 
 fn show(name: &str, r: &AlignResult, truth: &taraz_sins::Attitude) {
     let s = r.bias_sigma();

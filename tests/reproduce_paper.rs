@@ -4,8 +4,8 @@
 use nalgebra::Vector3;
 use rayon::prelude::*;
 use taraz_align::scenario::{method_stats, MethodStats, RunOutcome, Scenario, ScenarioMode};
-use taraz_imu::units::{ARCSEC, DEG, MICRO_G as UG};
 use taraz_filter::chi2_quantile;
+use taraz_imu::units::{ARCSEC, DEG, MICRO_G as UG};
 use taraz_imu::Grade;
 
 fn runs(s: &Scenario, seeds: std::ops::Range<u64>) -> Vec<RunOutcome> {

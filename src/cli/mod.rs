@@ -33,7 +33,7 @@ pub enum Command {
     /// Seeded Monte-Carlo of both aligners (parallel).
     MonteCarlo(montecarlo::MonteCarloArgs),
     /// Align and calibrate from a recorded IMU log (attitude, biases, observability).
-    Align(align::AlignArgs),
+    Align(Box<align::AlignArgs>),
     /// Simulate a static IMU log from a TOML scenario.
     Simulate(simulate::SimulateArgs),
     /// Allan deviation of a log per axis with the fitted noise terms.

@@ -141,11 +141,7 @@ pub fn timing_for(rate_hz: f64) -> Result<Timing, AlignError> {
         )));
     }
     let per_s = (rate_hz.round() as usize).max(1);
-    let nominal = if per_s.is_multiple_of(10) {
-        per_s / 10
-    } else {
-        1
-    };
+    let nominal = if per_s % 10 == 0 { per_s / 10 } else { 1 };
     Ok(Timing {
         cov_interval: per_s,
         update_interval: per_s,
