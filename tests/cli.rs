@@ -747,3 +747,59 @@ fn monte_carlo_plot_is_written_and_a_bad_extension_exits_2_before_any_run() {
     assert!(out.stdout.is_empty(), "nothing on stdout for a usage error");
     assert!(!bad.exists());
 }
+
+#[test]
+fn method_all_reports_every_method_in_json_and_text() {
+    let dir = TempDir::new().unwrap();
+    let (log, _) = simulate(dir.path(), &[], "log.csv");
+    let j = align_json(&log, &["--method", "all"]);
+    for m in ["coarse", "traditional", "proposed"] {
+        assert_eq!(j["methods"][m]["method"], m, "{m}");
+        assert!(j["methods"][m]["error"].is_null(), "{m}");
+    }
+    // the top level is the last filter method's report
+    assert_eq!(j["method"], "proposed");
+    assert_eq!(j["settings"]["method"], "all");
+    assert_eq!(
+        j["methods"]["coarse"]["observability"]["accel_biases"]["observable"],
+        false
+    );
+    let out = taraz()
+        .arg("align")
+        .arg(&log)
+        .args(SITE)
+        .args(["--method", "all"])
+        .output()
+        .unwrap();
+    let text = String::from_utf8_lossy(&out.stdout);
+    for m in ["[coarse]", "[traditional]", "[proposed]"] {
+        assert!(text.contains(m), "{m} missing: {text}");
+    }
+}
+
+#[test]
+fn monte_carlo_json_has_the_attitude_nees() {
+    let out = taraz()
+        .args([
+            "monte-carlo",
+            "--runs",
+            "4",
+            "--duration",
+            "30",
+            "--quiet",
+            "--json",
+        ])
+        .output()
+        .unwrap();
+    assert!(out.status.success());
+    let j: Value = serde_json::from_slice(&out.stdout).unwrap();
+    for m in ["traditional", "proposed"] {
+        let s = &j["methods"][m];
+        assert!(f(&s["attitude_nees_mean"]) > 0.0, "{m}");
+        let band = s["attitude_nees_band"].as_array().unwrap();
+        assert!(f(&band[0]) < f(&band[1]), "{m}");
+        let sig = s["attitude_sigma_deg"].as_array().unwrap();
+        assert_eq!(sig.len(), 3);
+        assert!(sig.iter().all(|v| f(v) > 0.0), "{m}");
+    }
+}

@@ -211,6 +211,23 @@ fn methods(name: &str) -> Vec<Method> {
     }
 }
 
+/// Bad input (exit 2) when every method failed, naming each failure; `Ok` when at least
+/// one succeeded (the failures are then reported beside the results).
+fn all_failed(outcomes: &[Outcome]) -> Result<(), CliError> {
+    if outcomes.iter().any(|(_, r)| r.is_ok()) {
+        return Ok(());
+    }
+    let why: Vec<String> = outcomes
+        .iter()
+        .filter_map(|(m, r)| r.as_ref().err().map(|e| (m, e)))
+        .map(|(m, e)| match outcomes.len() {
+            1 => e.to_string(),
+            _ => format!("{}: {e}", m.name()),
+        })
+        .collect();
+    Err(CliError::usage(why.join("; ")))
+}
+
 /// Runs `taraz align`.
 pub fn run(args: &AlignArgs) -> Result<(), CliError> {
     // Validate cheap options before reading the file.
@@ -284,20 +301,7 @@ pub fn run(args: &AlignArgs) -> Result<(), CliError> {
         .zip(results)
         .map(|(m, r)| (*m, r.map(|r| MethodReport::new(&r, cfg))))
         .collect();
-    if outcomes.iter().all(|(_, r)| r.is_err()) {
-        let why: Vec<String> = outcomes
-            .iter()
-            .filter_map(|(m, r)| r.as_ref().err().map(|e| (m, e)))
-            .map(|(m, e)| {
-                if outcomes.len() == 1 {
-                    e.to_string()
-                } else {
-                    format!("{}: {e}", m.name())
-                }
-            })
-            .collect();
-        return Err(CliError::usage(why.join("; ")));
-    }
+    all_failed(&outcomes)?;
 
     let ctx = Context {
         args,
@@ -349,6 +353,32 @@ mod tests {
         assert!(parse_window("3:2").is_err());
         assert!(parse_window("3").is_err());
         assert!(parse_window("a:2").is_err());
+    }
+
+    #[test]
+    fn exit_2_only_when_every_method_failed() {
+        let e = || Err(AlignError::Config("x".into()));
+        let both: Vec<Outcome> = vec![(Method::Coarse, e()), (Method::Proposed, e())];
+        match all_failed(&both) {
+            Err(CliError::Usage(m)) => assert!(m.contains("coarse: ") && m.contains("proposed: ")),
+            other => panic!("{other:?}"),
+        }
+        assert!(
+            all_failed(&both[..0]).is_err(),
+            "no method at all is a failure too"
+        );
+        let cfg = taraz_align::scenario::Scenario::paper().config(1);
+        let log: Vec<_> = taraz_align::scenario::Scenario::paper()
+            .stream(1)
+            .unwrap()
+            .take(1101)
+            .collect();
+        let ok = taraz_align::align(log.iter(), &cfg, Method::Coarse).unwrap();
+        let mixed: Vec<Outcome> = vec![
+            (Method::Coarse, Ok(MethodReport::new(&ok, &cfg))),
+            (Method::Proposed, e()),
+        ];
+        assert!(all_failed(&mixed).is_ok());
     }
 
     #[test]

@@ -22,8 +22,9 @@ fn site() -> Geodetic {
 fn limits(prior_gyro: f64, known: bool) -> SiteLimits {
     SiteLimits {
         earth_rate: 10.0 * DEG_PER_H,
-        duration: 1e12, // no noise contribution: gyro limit = prior
-        arw: 0.05 * DEG_PER_SQRT_H,
+        duration: 100.0,
+        arw: 0.0, // no noise contribution: gyro limit = prior exactly
+
         vrw: 0.05 * MPS_PER_SQRT_H,
         prior_accel: 2000.0 * MICRO_G,
         prior_gyro,
@@ -129,6 +130,25 @@ fn timing_is_once_per_second_with_ten_nominal_steps() {
     assert_eq!(timing_for(0.4).unwrap(), t(1, 1, 1));
     assert!(timing_for(0.0).is_err());
     assert!(timing_for(f64::NAN).is_err());
+}
+
+#[test]
+fn grade_bias_sigma_adds_fixed_rms_turn_on_and_instability() {
+    let e = taraz_imu::SensorErrors {
+        bias: Vector3::new(3.0, 4.0, 0.0),
+        bias_sigma: 2.0,
+        bias_instability: Some(taraz_imu::GaussMarkov {
+            sigma: 1.0,
+            tau: 100.0,
+        }),
+        ..taraz_imu::SensorErrors::IDEAL
+    };
+    let want = (25.0 / 3.0 + 4.0 + 1.0f64).sqrt();
+    assert!(
+        (grade_bias_sigma(&e) - want).abs() < 1e-12,
+        "{}",
+        grade_bias_sigma(&e)
+    );
 }
 
 #[test]
