@@ -27,14 +27,14 @@ use criterion::{criterion_group, criterion_main, BatchSize, Criterion, Throughpu
 use faer::linalg::matmul::matmul;
 use faer::{Accum, Mat, Par};
 use nalgebra::{Const, Matrix3, SMatrix, SVector, Vector3};
-use taraz_align::input::Reading;
-use taraz_align::result::Method;
 use taraz_align::scenario::Scenario;
-use taraz_align::{AlignConfig, ProposedAligner, TraditionalAligner};
+use taraz_align::Method;
+use taraz_align::{AlignConfig, Aligner, ProposedAligner, TraditionalAligner};
 use taraz_earth::{Earth, Geodetic};
 use taraz_filter::{
     predict_discrete, series, update_linear, van_loan, DiscreteModel, Gaussian, UpdateOptions,
 };
+use taraz_imu::ImuSample;
 use taraz_sins::error_model::sparse::{
     propagate_covariance_15, propagate_covariance_6, Transition15,
 };
@@ -479,7 +479,11 @@ const CHUNK: usize = 100;
 /// 100 noisy readings of the paper scenario (seed 1); timestamps are re-stamped in the
 /// loop so that the streaming aligners accept them for ever.
 fn chunk(s: &Scenario) -> Vec<(Vector3<f64>, Vector3<f64>)> {
-    s.stream(1).take(CHUNK).map(|r| (r.gyro, r.accel)).collect()
+    s.stream(1)
+        .expect("paper scenario")
+        .take(CHUNK)
+        .map(|r| (r.gyro, r.accel))
+        .collect()
 }
 
 fn with_intervals(mut cfg: AlignConfig, nominal: usize, cov: usize, upd: usize) -> AlignConfig {
@@ -492,7 +496,7 @@ fn with_intervals(mut cfg: AlignConfig, nominal: usize, cov: usize, upd: usize) 
 fn aligner_per_sample(c: &mut Criterion) {
     let s = Scenario::paper();
     let base = s.config(1);
-    let c0 = s.reference(1).expect("known-attitude scenario").0;
+    let c0 = s.reference(1).expect("known-attitude scenario").0.c_b_n();
     let data = chunk(&s);
     let dt = 1.0 / s.rate_hz;
     const NEVER: usize = 1 << 40;
@@ -518,7 +522,7 @@ fn aligner_per_sample(c: &mut Criterion) {
             b.iter(|| {
                 for (w, f) in &data {
                     t += dt;
-                    a.push(&Reading {
+                    a.push(&ImuSample {
                         t,
                         gyro: *w,
                         accel: *f,
@@ -533,7 +537,7 @@ fn aligner_per_sample(c: &mut Criterion) {
             b.iter(|| {
                 for (w, f) in &data {
                     t += dt;
-                    a.push(&Reading {
+                    a.push(&ImuSample {
                         t,
                         gyro: *w,
                         accel: *f,
@@ -554,16 +558,25 @@ fn end_to_end(c: &mut Criterion) {
     g.sample_size(10);
     g.throughput(Throughput::Elements(n));
     g.bench_function("simulator_only", |b| {
-        b.iter(|| s.stream(black_box(1)).fold(0.0, |acc, r| acc + r.accel[2]))
+        b.iter(|| {
+            let it = s.stream(black_box(1)).expect("paper scenario");
+            it.fold(0.0, |acc, r| acc + r.accel[2])
+        })
     });
     g.bench_function("traditional", |b| {
         b.iter(|| {
-            taraz_align::align(s.stream(black_box(1)), &cfg, Method::Traditional).expect("align")
+            taraz_align::align(
+                s.stream(black_box(1)).expect("sim"),
+                &cfg,
+                Method::Traditional,
+            )
+            .expect("align")
         })
     });
     g.bench_function("proposed", |b| {
         b.iter(|| {
-            taraz_align::align(s.stream(black_box(1)), &cfg, Method::Proposed).expect("align")
+            taraz_align::align(s.stream(black_box(1)).expect("sim"), &cfg, Method::Proposed)
+                .expect("align")
         })
     });
     g.bench_function("scenario_run_both", |b| {
