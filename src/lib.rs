@@ -6,4 +6,5 @@ pub use taraz_align as align;
 pub use taraz_earth as earth;
 pub use taraz_filter as filter;
 pub use taraz_imu as imu;
+pub use taraz_scenario as scenario;
 pub use taraz_sins as sins;

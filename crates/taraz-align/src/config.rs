@@ -241,3 +241,8 @@ impl AlignConfig {
         Vector3::new(level, level, heading)
     }
 }
+
+/// Isotropic white noise: ARW (rad/√s) and VRW (m/s/√s), no bias random walk.
+pub fn white_noise(arw: f64, vrw: f64) -> Result<ImuNoise, AlignError> {
+    ImuNoise::isotropic(vrw, arw, 0.0, 0.0).map_err(|e| AlignError::Config(e.to_string()))
+}
