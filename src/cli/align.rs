@@ -11,7 +11,7 @@ use std::path::PathBuf;
 
 use clap::Args;
 use taraz_align::config::{Mode, MotionPolicy};
-use taraz_align::policy::{config_for_log, static_span, LogOptions, NoiseSource};
+use taraz_align::policy::{config_for_log, methods_for, static_span, LogOptions, NoiseSource};
 use taraz_align::report::MethodReport;
 use taraz_align::{align_methods, AlignError, Method};
 use taraz_earth::Geodetic;
@@ -41,7 +41,7 @@ pub struct AlignArgs {
     pub height: f64,
     /// Aligner: coarse (analytic, eq. 17-22), traditional (15-state EKF, eq. 16),
     /// proposed (bias means + 6-state EKF, eq. 23-25) or all.
-    #[arg(long, default_value = "proposed", value_parser = ["coarse", "traditional", "proposed", "all"])]
+    #[arg(long, default_value = "proposed", value_parser = ["coarse", "traditional", "proposed", "inertial-coarse", "inertial", "all", "auto"])]
     pub method: String,
     /// Known attitude ROLL,PITCH,YAW in degrees (calibration mode: every bias observable).
     #[arg(long, value_name = "ROLL,PITCH,YAW", allow_hyphen_values = true)]
@@ -203,14 +203,6 @@ fn noise_source(args: &AlignArgs) -> Result<NoiseSource, CliError> {
     Ok(NoiseSource::FromData)
 }
 
-/// The methods of `--method`.
-fn methods(name: &str) -> Vec<Method> {
-    match Method::from_name(name) {
-        Some(m) => vec![m],
-        None => Method::ALL.to_vec(),
-    }
-}
-
 /// Bad input (exit 2) when every method failed, naming each failure; `Ok` when at least
 /// one succeeded (the failures are then reported beside the results).
 fn all_failed(outcomes: &[Outcome]) -> Result<(), CliError> {
@@ -270,14 +262,22 @@ pub fn run(args: &AlignArgs) -> Result<(), CliError> {
         gravity: taraz_earth::normal_gravity(position.lat, position.height),
         ..StaticChecks::default()
     };
-    full.check_static(&checks)
-        .map_err(|e| CliError::from(e).context(&args.input.log.display().to_string()))?;
+    if !Method::from_name(&args.method).is_some_and(|m| m.moving_base()) && args.method != "auto" {
+        full.check_static(&checks)
+            .map_err(|e| CliError::from(e).context(&args.input.log.display().to_string()))?;
+    }
     let full_span = (
         full.samples[0].t,
         full.samples[full.len() - 1].t,
         full.len(),
     );
-    let (log, how) = select_span(&full, args)?;
+    let (methods, why) = methods_for(&args.method, &full)?;
+    let moving = methods.iter().all(Method::moving_base);
+    let (log, how) = if moving {
+        (full.clone(), "whole log (moving-base method)")
+    } else {
+        select_span(&full, args)?
+    };
 
     let mode = match known {
         Some([r, p, y]) => Mode::KnownAttitude {
@@ -294,7 +294,6 @@ pub fn run(args: &AlignArgs) -> Result<(), CliError> {
     };
     let setup = config_for_log(&log, position, mode, &opts)?;
     let cfg = &setup.config;
-    let methods = methods(&args.method);
     let results = align_methods(log.samples.iter(), cfg, &methods)?;
     let outcomes: Vec<Outcome> = methods
         .iter()
@@ -311,6 +310,7 @@ pub fn run(args: &AlignArgs) -> Result<(), CliError> {
         window: (log.samples[0].t, log.samples[log.len() - 1].t),
         samples: log.len(),
         how,
+        why,
         seen: setup.seen,
         noise: (cfg.noise.gyro_arw().max(), cfg.noise.accel_vrw().max()),
         origin: setup.origin,
@@ -379,11 +379,5 @@ mod tests {
             (Method::Proposed, e()),
         ];
         assert!(all_failed(&mixed).is_ok());
-    }
-
-    #[test]
-    fn method_all_is_every_method() {
-        assert_eq!(methods("all"), Method::ALL.to_vec());
-        assert_eq!(methods("coarse"), vec![Method::Coarse]);
     }
 }

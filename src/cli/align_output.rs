@@ -79,6 +79,8 @@ pub struct Context<'a> {
     pub samples: usize,
     /// How the span was chosen.
     pub how: &'static str,
+    /// Why these methods (`--method`, or what `auto` saw).
+    pub why: String,
     /// White noise seen in the span.
     pub seen: DataNoise,
     /// Filter (ARW rad/√s, VRW m/s/√s).
@@ -156,6 +158,7 @@ pub fn print_report(ctx: &Context, outcomes: &[Outcome]) {
         ctx.samples,
         ctx.how
     );
+    println!("  methods: {}", ctx.why);
     let s = &ctx.seen;
     println!(
         "  white noise seen in the data: ARW x {:.4} y {:.4} z {:.4} °/√h; VRW x {:.4} y {:.4} z {:.4} m/s/√h",
@@ -319,6 +322,7 @@ pub fn to_json(ctx: &Context, outcomes: &[Outcome]) -> Value {
         "window": a.window,
         "auto_window": a.auto_window,
         "span_selection": ctx.how,
+        "method_selection": ctx.why,
     });
     let ok: Vec<&MethodReport> = outcomes
         .iter()

@@ -75,6 +75,12 @@ impl Method {
         Self::ALL.into_iter().find(|m| m.name() == name)
     }
 
+    /// Whether the method is built for a moving (swaying, vibrating) base; the static
+    /// refusal of moving logs does not apply to it.
+    pub fn moving_base(&self) -> bool {
+        matches!(self, Method::InertialCoarse | Method::Inertial)
+    }
+
     /// The coarse method whose [`Aligner::start_attitude`] a fine method starts from in
     /// the unknown-attitude mode (`None` for the coarse methods themselves).
     pub fn start_method(&self) -> Option<Method> {

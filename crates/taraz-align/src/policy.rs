@@ -12,6 +12,7 @@ use taraz_imu::detect::{detect_static, DetectorOptions};
 use taraz_imu::{Grade, ImuErrorSpec, ImuLog, SensorErrors};
 use taraz_sins::error_model::ImuNoise;
 
+use crate::aligner::Method;
 use crate::config::white_noise;
 use crate::config::{AlignConfig, Mode, MotionPolicy, Priors};
 use crate::error::AlignError;
@@ -292,5 +293,43 @@ pub fn static_span(log: &ImuLog, motion: MotionPolicy) -> Result<StaticSpan, Ali
                 "the static detector found no quiet span".into(),
             )),
         },
+    }
+}
+
+/// The methods a `--method` name stands for, and why: a method name is that method;
+/// `all` is the static methods ([`Method::STATIC`]); `auto` runs the static detector and
+/// picks the proposed method for a static log, the moving-base [`Method::Inertial`] when
+/// the log moves (the reason names what the detector saw). Unknown names are a
+/// configuration error listing the accepted ones.
+pub fn methods_for(name: &str, log: &ImuLog) -> Result<(Vec<Method>, String), AlignError> {
+    if let Some(m) = Method::from_name(name) {
+        return Ok((vec![m], format!("--method {name}")));
+    }
+    match name {
+        "all" => Ok((Method::STATIC.to_vec(), "all static methods".into())),
+        "auto" => {
+            let report = detect_static(log, &DetectorOptions::default()).map_err(imu_err)?;
+            if report.is_static() {
+                Ok((
+                    vec![Method::Proposed],
+                    "auto: the static detector finds the whole log quiet".into(),
+                ))
+            } else {
+                let moving: f64 = report.disturbed.iter().map(|d| d.stop - d.start).sum();
+                Ok((
+                    vec![Method::Inertial],
+                    format!(
+                        "auto: the static detector finds motion in {moving:.1} s of {:.1} s \
+                         ({} disturbed interval(s)): moving-base method",
+                        log.duration(),
+                        report.disturbed.len()
+                    ),
+                ))
+            }
+        }
+        _ => Err(AlignError::Config(format!(
+            "unknown method `{name}`: use one of {}, all, auto",
+            Method::ALL.map(|m| m.name()).join(", ")
+        ))),
     }
 }

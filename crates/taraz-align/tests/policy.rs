@@ -326,3 +326,36 @@ fn reports_of_a_field_alignment() {
     assert!(prop.accel_bias_sigma.iter().all(Option::is_some));
     assert!(prop.diagnostics.is_some());
 }
+
+/// `all` is the static methods, a name is that method, `auto` picks by what the detector
+/// sees, an unknown name is an error listing the choices.
+#[test]
+fn method_names_and_auto() {
+    use taraz_align::policy::methods_for;
+    use taraz_imu::sim::Sway;
+    let quiet = Scenario::new(
+        site(),
+        Attitude::from_euler(0.01, -0.02, 0.5),
+        30.0,
+        100.0,
+        ImuErrorSpec::white_noise(0.05, 0.05),
+        1,
+    );
+    let log = quiet.run().unwrap();
+    assert_eq!(methods_for("all", &log).unwrap().0, Method::STATIC.to_vec());
+    assert_eq!(methods_for("coarse", &log).unwrap().0, vec![Method::Coarse]);
+    assert_eq!(methods_for("auto", &log).unwrap().0, vec![Method::Proposed]);
+    let sway = quiet
+        .clone()
+        .with_sway(Sway::new(
+            Vector3::repeat(0.03),
+            Vector3::new(12.0, 15.0, 30.0),
+        ))
+        .run()
+        .unwrap();
+    let (m, why) = methods_for("auto", &sway).unwrap();
+    assert_eq!(m, vec![Method::Inertial]);
+    assert!(why.contains("motion"), "{why}");
+    let e = methods_for("bogus", &log).unwrap_err().to_string();
+    assert!(e.contains("inertial") && e.contains("auto"), "{e}");
+}
