@@ -11,6 +11,29 @@ use crate::proposed::ProposedAligner;
 use crate::result::AlignResult;
 use crate::traditional::TraditionalAligner;
 
+/// Where a fine aligner starts: C_b^n at the first sample and the covariance of the
+/// start's *white-noise* error (ε, NED, rad²) — the part not explained by the sensor
+/// biases (which the fine aligners model through their bias priors). Zero for
+/// [`Start::given`].
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct Start {
+    /// C_b^n at the first sample.
+    pub c_b_n: Matrix3<f64>,
+    /// Covariance of the start's noise-driven attitude error, rad² (NED).
+    pub noise_cov: Matrix3<f64>,
+}
+
+impl Start {
+    /// A start attitude given from outside (a reference, or a coarse solution whose noise
+    /// the caller neglects).
+    pub fn given(c_b_n: Matrix3<f64>) -> Self {
+        Self {
+            c_b_n,
+            noise_cov: Matrix3::zeros(),
+        }
+    }
+}
+
 /// A streaming aligner: feed samples, then ask for the result. Implemented by the coarse,
 /// traditional and proposed aligners (and every later one).
 pub trait Aligner {
@@ -22,7 +45,7 @@ pub trait Aligner {
     fn finish(&mut self) -> Result<AlignResult, AlignError>;
     /// For coarse (start) aligners: the attitude C_b^n at the *first* sample, which a fine
     /// aligner starts from. Default: not a start aligner.
-    fn start_attitude(&self) -> Result<Matrix3<f64>, AlignError> {
+    fn start_attitude(&self) -> Result<Start, AlignError> {
         Err(AlignError::Config(format!(
             "{} does not provide a start attitude",
             self.method().name()
@@ -99,14 +122,23 @@ impl Method {
         cfg: &AlignConfig,
         c_b_n: &Matrix3<f64>,
     ) -> Result<Box<dyn Aligner>, AlignError> {
+        self.build_from(cfg, &Start::given(*c_b_n))
+    }
+
+    /// [`Self::build`] from a [`Start`] (attitude and its noise covariance).
+    pub fn build_from(
+        &self,
+        cfg: &AlignConfig,
+        start: &Start,
+    ) -> Result<Box<dyn Aligner>, AlignError> {
         Ok(match self {
             Method::Coarse => Box::new(CoarseAligner::new(cfg)?),
-            Method::Traditional => Box::new(TraditionalAligner::new(cfg, c_b_n)?),
-            Method::Proposed => Box::new(ProposedAligner::new(cfg, c_b_n)?),
+            Method::Traditional => Box::new(TraditionalAligner::from_start(cfg, start)?),
+            Method::Proposed => Box::new(ProposedAligner::from_start(cfg, start)?),
             Method::InertialCoarse => {
                 Box::new(InertialAligner::new(cfg, InertialSolver::default())?)
             }
-            Method::Inertial => Box::new(TraditionalAligner::moving_base(cfg, c_b_n)?),
+            Method::Inertial => Box::new(TraditionalAligner::moving_base(cfg, start)?),
         })
     }
 }

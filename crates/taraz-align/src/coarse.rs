@@ -23,7 +23,7 @@
 use nalgebra::{Matrix3, Matrix6, Vector3};
 use taraz_imu::ImuSample;
 
-use crate::aligner::{Aligner, Method};
+use crate::aligner::{Aligner, Method, Start};
 use crate::check::Checker;
 use crate::config::{AlignConfig, Mode};
 use crate::error::AlignError;
@@ -197,6 +197,54 @@ impl CoarseAligner {
     }
 }
 
+/// Covariance (rad², NED) of the white-noise part of an analytic start attitude from
+/// `duration` s at rest: level VRW/(√T g), heading ARW/√T/(Ω cos L), plus for the
+/// inertial-frame solution (`inertial`) the levelled-gravity term 4 VRW/(g T^1.5)/(Ω cos L)
+/// in the heading. The bias-driven part is [`bias_attitude_jacobian`]'s.
+pub fn start_noise_cov(cfg: &AlignConfig, duration: f64, inertial: bool) -> Matrix3<f64> {
+    let t = duration.max(1e-9);
+    let g = cfg.earth.gravity(cfg.position.lat, cfg.position.height);
+    let vrw = cfg.noise.accel_vrw().max();
+    let arw = cfg.noise.gyro_arw().max();
+    let wh = cfg.earth.omega_ie * cfg.position.lat.cos();
+    let level = vrw / t.sqrt() / g;
+    let extra = if inertial {
+        4.0 * vrw / (g * t.powf(1.5))
+    } else {
+        0.0
+    };
+    let heading = ((arw * arw / t + extra * extra).sqrt() / wh).min(std::f64::consts::PI);
+    Matrix3::from_diagonal(&Vector3::new(
+        level * level,
+        level * level,
+        heading * heading,
+    ))
+}
+
+/// How the sensor biases enter an analytic (coarse) attitude at rest, `ε = J [b_a; b_g]`
+/// (body biases, project conventions Ĉ = exp(−[ε×]) C): with the nav-frame components
+/// a^n = C b_a, g^n = C b_g, the level absorbs the horizontal accelerometer bias and the
+/// heading the east gyro bias,
+/// `ε_N = a_E/g, ε_E = −a_N/g, ε_D = g_E/(Ω cos L) − tan L · a_E/g`.
+pub fn bias_attitude_jacobian(
+    cfg: &AlignConfig,
+    c_b_n: &Matrix3<f64>,
+) -> nalgebra::SMatrix<f64, 3, 6> {
+    let g = cfg.earth.gravity(cfg.position.lat, cfg.position.height);
+    let l = cfg.position.lat;
+    let wh = cfg.earth.omega_ie * l.cos();
+    // rows ε_N, ε_E, ε_D over [a^n; g^n]
+    let mut jn = nalgebra::SMatrix::<f64, 3, 6>::zeros();
+    jn[(0, 1)] = 1.0 / g;
+    jn[(1, 0)] = -1.0 / g;
+    jn[(2, 1)] = -l.tan() / g;
+    jn[(2, 4)] = 1.0 / wh;
+    let mut rot = Matrix6::zeros();
+    rot.fixed_view_mut::<3, 3>(0, 0).copy_from(c_b_n);
+    rot.fixed_view_mut::<3, 3>(3, 3).copy_from(c_b_n);
+    jn * rot
+}
+
 /// 1σ of `[ε_N, ε_E, ε_D]` (rad) of an analytic (coarse) attitude from `duration` seconds
 /// at rest: the level cannot be told from a horizontal accelerometer bias, nor the heading
 /// from the east gyro bias, and both carry the white-noise floor:
@@ -237,8 +285,11 @@ impl Aligner for CoarseAligner {
         Ok(())
     }
 
-    fn start_attitude(&self) -> Result<Matrix3<f64>, AlignError> {
-        Ok(self.solution()?.c_b_n)
+    fn start_attitude(&self) -> Result<Start, AlignError> {
+        Ok(Start {
+            c_b_n: self.solution()?.c_b_n,
+            noise_cov: start_noise_cov(&self.cfg, self.checker.duration(), false),
+        })
     }
 
     fn finish(&mut self) -> Result<AlignResult, AlignError> {

@@ -282,6 +282,19 @@ where
     Ok(state)
 }
 
+/// Caps the σ of state `i` at π (a heading σ beyond π means "unknown") by scaling its row
+/// and column, so the matrix stays a covariance (PSD, correlations kept).
+pub(crate) fn cap_at_pi<const N: usize>(p: &mut nalgebra::SMatrix<f64, N, N>, i: usize) {
+    let sd = p[(i, i)].max(0.0).sqrt();
+    if sd > std::f64::consts::PI {
+        let k = std::f64::consts::PI / sd;
+        for j in 0..N {
+            p[(i, j)] *= k;
+            p[(j, i)] *= k;
+        }
+    }
+}
+
 /// Covariance block `[i.., i..]` of size 3 as a `Matrix3`.
 pub(crate) fn block3<const N: usize>(p: &nalgebra::SMatrix<f64, N, N>, i: usize) -> Matrix3<f64> {
     p.fixed_view::<3, 3>(i, i).into_owned()

@@ -41,9 +41,9 @@ use nalgebra::{DMatrix, DVector, Matrix3, Matrix6, UnitQuaternion, Vector3};
 use taraz_imu::ImuSample;
 use taraz_sins::skew;
 
-use crate::aligner::{Aligner, Method};
+use crate::aligner::{Aligner, Method, Start};
 use crate::check::Checker;
-use crate::coarse::analytic_attitude_sigma;
+use crate::coarse::{analytic_attitude_sigma, start_noise_cov};
 use crate::config::{AlignConfig, Mode};
 use crate::error::AlignError;
 use crate::result::{observability_flags, AlignResult, AttitudeEstimate, Diagnostics};
@@ -230,9 +230,12 @@ impl Aligner for InertialAligner {
         Method::InertialCoarse
     }
 
-    fn start_attitude(&self) -> Result<Matrix3<f64>, AlignError> {
+    fn start_attitude(&self) -> Result<Start, AlignError> {
         self.checker.require(self.cfg.min_duration)?;
-        self.initial_attitude()
+        Ok(Start {
+            c_b_n: self.initial_attitude()?,
+            noise_cov: start_noise_cov(&self.cfg, self.checker.duration(), true),
+        })
     }
 
     fn push(&mut self, sample: &ImuSample) -> Result<(), AlignError> {

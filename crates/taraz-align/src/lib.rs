@@ -45,7 +45,7 @@ pub mod result;
 mod rot;
 pub mod traditional;
 
-pub use aligner::{Aligner, Method};
+pub use aligner::{Aligner, Method, Start};
 pub use coarse::{coarse_align, printed_matrix, CoarseAligner, CoarseMethod, CoarseSolution};
 pub use config::{AlignConfig, BiasCovModel, Mode, MotionPolicy, Priors};
 pub use driver::{FineAligner, FineModel};
@@ -77,18 +77,14 @@ where
 /// Start attitude of a fine method: the reference (known mode) or, in the unknown mode,
 /// the [`Aligner::start_attitude`] of its [`Method::start_method`] from a first pass over
 /// the data.
-pub fn start_attitude<I>(
-    samples: I,
-    cfg: &AlignConfig,
-    method: Method,
-) -> Result<Matrix3<f64>, AlignError>
+pub fn start_attitude<I>(samples: I, cfg: &AlignConfig, method: Method) -> Result<Start, AlignError>
 where
     I: IntoIterator,
     I::Item: Borrow<ImuSample>,
 {
     match (&cfg.mode, method.start_method()) {
-        (Mode::KnownAttitude { reference, .. }, _) => Ok(*reference),
-        (Mode::UnknownAttitude, None) => Ok(Matrix3::identity()),
+        (Mode::KnownAttitude { reference, .. }, _) => Ok(Start::given(*reference)),
+        (Mode::UnknownAttitude, None) => Ok(Start::given(Matrix3::identity())),
         (Mode::UnknownAttitude, Some(start)) => {
             let mut a = start.build(cfg, &Matrix3::identity())?;
             for s in samples {
@@ -105,7 +101,7 @@ where
     I: IntoIterator,
     I::Item: Borrow<ImuSample>,
 {
-    start_attitude(samples, cfg, Method::Traditional)
+    Ok(start_attitude(samples, cfg, Method::Traditional)?.c_b_n)
 }
 
 /// Run several aligners in one pass over a re-iterable stream (plus the coarse pass in
@@ -123,7 +119,7 @@ where
 {
     cfg.validate()?;
     // one first pass per distinct start method
-    let mut starts: Vec<(Option<Method>, Matrix3<f64>)> = Vec::new();
+    let mut starts: Vec<(Option<Method>, Start)> = Vec::new();
     for m in methods {
         let key = m.start_method();
         if !starts.iter().any(|(k, _)| *k == key) {
@@ -134,10 +130,12 @@ where
         starts
             .iter()
             .find(|(k, _)| *k == m.start_method())
-            .map_or(Matrix3::identity(), |(_, c)| *c)
+            .map_or(Start::given(Matrix3::identity()), |(_, c)| *c)
     };
-    let mut aligners: Vec<Result<Box<dyn Aligner>, AlignError>> =
-        methods.iter().map(|m| m.build(cfg, &c0_of(m))).collect();
+    let mut aligners: Vec<Result<Box<dyn Aligner>, AlignError>> = methods
+        .iter()
+        .map(|m| m.build_from(cfg, &c0_of(m)))
+        .collect();
     for s in samples {
         for slot in aligners.iter_mut() {
             if let Ok(a) = slot {

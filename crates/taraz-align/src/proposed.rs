@@ -23,9 +23,10 @@ use taraz_sins::{
     skew, AttitudeNominal, FixedSite, IncrementBlocks, Increments, ReferenceAttitude, ZeroVelocity,
 };
 
-use crate::aligner::Method;
+use crate::aligner::{Method, Start};
+use crate::coarse::bias_attitude_jacobian;
 use crate::config::{AlignConfig, BiasCovModel, Mode};
-use crate::driver::{block3, measure, FineAligner, FineModel};
+use crate::driver::{block3, cap_at_pi, measure, FineAligner, FineModel};
 use crate::error::AlignError;
 use crate::traditional::{attitude_of, rest_point};
 
@@ -109,16 +110,25 @@ pub struct ProposedModel {
     arw: Vector3<f64>,
     prior_sigma: Vector6<f64>,
     c_step1: Matrix3<f64>,
-    gravity: f64,
-    lat: f64,
-    omega_ie: f64,
+    bias_jacobian: SMatrix<f64, 3, 6>,
+    start_noise: Matrix3<f64>,
 }
 
 impl ProposedAligner {
-    /// `c_b_n`: the attitude used by step 1 and as step 2's start (the reference in the
-    /// known-attitude mode, the coarse solution otherwise).
+    /// `c_b_n`: the attitude used by step 1 and as step 2's start ([`Start::given`]).
     pub fn new(cfg: &AlignConfig, c_b_n: &Matrix3<f64>) -> Result<Self, AlignError> {
+        Self::from_start(cfg, &Start::given(*c_b_n))
+    }
+
+    /// Start from `start` (the reference in the known-attitude mode, the coarse solution
+    /// otherwise). Unknown mode: step 1 uses the same attitude, so its bias means absorb
+    /// the bias-driven part of the start error (added back to the attitude covariance at
+    /// the end, see `unobservable_attitude_cov`); step 2 starts with the start's
+    /// white-noise covariance only (counting the bias part there too would count it twice),
+    /// and the reported attitude covariance is the start's (see `attitude`).
+    pub fn from_start(cfg: &AlignConfig, start: &Start) -> Result<Self, AlignError> {
         cfg.validate()?;
+        let c_b_n = &start.c_b_n;
         let attitude = attitude_of(c_b_n)?;
         let site = FixedSite::new(&cfg.earth, &cfg.position);
         let mut p = SMatrix::<f64, 9, 9>::zeros();
@@ -153,11 +163,9 @@ impl ProposedAligner {
                 )
             }
             Mode::UnknownAttitude => {
-                // residual attitude error of the coarse solution after step-1 compensation
-                let s = cfg.attitude_prior_sigma();
-                for i in 0..3 {
-                    p[(3 + i, 3 + i)] = s[i] * s[i];
-                }
+                // residual attitude error of the coarse solution after step-1 compensation:
+                // its white-noise part
+                p.fixed_view_mut::<3, 3>(3, 3).copy_from(&start.noise_cov);
                 (Augmented::constants(sins), None, 0.0)
             }
         };
@@ -181,9 +189,8 @@ impl ProposedAligner {
             arw: cfg.noise.gyro_arw(),
             prior_sigma: cfg.bias_prior_sigma(),
             c_step1: *c_b_n,
-            gravity: cfg.earth.gravity(cfg.position.lat, cfg.position.height),
-            lat: cfg.position.lat,
-            omega_ie: cfg.earth.omega_ie,
+            bias_jacobian: bias_attitude_jacobian(cfg, c_b_n),
+            start_noise: start.noise_cov,
         };
         let nominal = AugmentedNominal::new(AttitudeNominal {
             v_n: Vector3::zeros(),
@@ -270,33 +277,13 @@ impl ProposedModel {
         (mean, cov)
     }
 
-    /// Unknown mode: attitude covariance due to the unobservable nav bias components
-    /// u = (a_N, a_E, g_E), which the coarse attitude absorbs (project conventions,
-    /// Ĉ = exp(−[ε×]) C): ε_N = a_E/g, ε_E = −a_N/g, ε_D = g_E/(Ω cos L) − tan L · a_E/g.
-    /// Step 2 compensates with b̄ (u = 0) and so cannot see these errors.
+    /// Unknown mode: attitude covariance due to the bias components the coarse attitude
+    /// absorbed (u = (a_N, a_E, g_E) in nav axes, [`bias_attitude_jacobian`]), which
+    /// step 2 cannot see because b̄ absorbed them too: `J P_b Jᵀ`.
     fn unobservable_attitude_cov(&self, bias_cov: &Matrix6<f64>) -> Matrix3<f64> {
-        let rot = self.nav_rotation();
-        let cn = rot * bias_cov * rot.transpose();
-        let idx = [0usize, 1, 4];
-        let pu = Matrix3::from_fn(|i, j| cn[(idx[i], idx[j])]);
-        let (g, l) = (self.gravity, self.lat);
-        let wh = self.omega_ie * l.cos();
-        let j = Matrix3::new(
-            0.0,
-            1.0 / g,
-            0.0,
-            -1.0 / g,
-            0.0,
-            0.0,
-            0.0,
-            -l.tan() / g,
-            1.0 / wh,
-        );
-        j * pu * j.transpose()
+        self.bias_jacobian * bias_cov * self.bias_jacobian.transpose()
     }
 
-    /// One [`FixedSite`] step on the summed raw increments, compensated with the current
-    /// step-1 mean U = [b̄_a; b̄_g] (eq. 25's B·U moved into the nominal).
     fn advance_nominal(&self, nominal: &mut AttitudeNominal, sum: &Increments) {
         let u = self.step1.mean();
         let inc = Increments {
@@ -373,17 +360,13 @@ impl FineModel<9, 6> for ProposedModel {
     ) -> (Matrix3<f64>, Matrix3<f64>) {
         let mut cov = block3(&state.error.cov, 3);
         if self.reference.is_none() {
-            cov += self.unobservable_attitude_cov(bias_cov);
-            // a heading σ beyond π means "unknown": cap it there (as the initial P does),
-            // scaling the heading row/column so the matrix stays a covariance.
-            let sd = cov[(2, 2)].max(0.0).sqrt();
-            if sd > std::f64::consts::PI {
-                let k = std::f64::consts::PI / sd;
-                for i in 0..3 {
-                    cov[(2, i)] *= k;
-                    cov[(i, 2)] *= k;
-                }
-            }
+            // Unknown mode: step 1's means come from the start attitude, so the compensated
+            // data agree with it exactly and step 2's apparent levelling and gyrocompassing
+            // carry no information (its model lacks the bias that b̄ absorbed): the
+            // attitude error is the start's, white-noise part plus bias-driven part.
+            cov = self.start_noise + self.unobservable_attitude_cov(bias_cov);
+            // a heading σ beyond π means "unknown": cap it there
+            cap_at_pi(&mut cov, 2);
         }
         (state.nominal.inner.attitude.c_b_n(), cov)
     }

@@ -29,9 +29,10 @@ use taraz_sins::{
     SummedStrapdown, ZeroVelocity,
 };
 
-use crate::aligner::Method;
+use crate::aligner::{Method, Start};
+use crate::coarse::bias_attitude_jacobian;
 use crate::config::{AlignConfig, Mode};
-use crate::driver::{block3, measure, FineAligner, FineModel};
+use crate::driver::{block3, cap_at_pi, measure, FineAligner, FineModel};
 use crate::error::AlignError;
 
 /// 15-state model plus 3 constant reference-error states.
@@ -53,6 +54,10 @@ pub struct TraditionalModel {
     method: Method,
     g_n: Vector3<f64>,
 }
+
+/// Factor on the start's white-noise σ in the traditional aligner's prior (see
+/// [`TraditionalAligner::from_start`]).
+pub const START_NOISE_INFLATION: f64 = 10.0;
 
 pub(crate) fn mech_err(e: taraz_sins::MechanisationError) -> AlignError {
     AlignError::Degenerate(format!("mechanisation: {e}"))
@@ -81,11 +86,11 @@ impl TraditionalAligner {
     /// at the current nominal attitude (the attitude really turns, so the first-estimate
     /// rule of the static aligner does not apply) and discretised by the second-order
     /// series. Start from the inertial-frame coarse solution at the first sample.
-    pub fn moving_base(cfg: &AlignConfig, initial: &Matrix3<f64>) -> Result<Self, AlignError> {
+    pub fn moving_base(cfg: &AlignConfig, start: &Start) -> Result<Self, AlignError> {
         let mut c = cfg.clone();
         c.nominal_interval = 1;
         c.cov_interval = 10.min(cfg.update_interval);
-        let mut a = Self::new(&c, initial)?;
+        let mut a = Self::from_start(&c, start)?;
         let m = a.model_mut();
         m.moving = true;
         m.method = Method::Inertial;
@@ -93,11 +98,24 @@ impl TraditionalAligner {
         Ok(a)
     }
 
-    /// Start from `initial` C_b^n: the reference in the known-attitude mode, the coarse
-    /// solution otherwise. In the unknown mode the initial attitude σ comes from
-    /// [`AlignConfig::attitude_prior_sigma`].
+    /// Start from `initial` C_b^n ([`Start::given`]: no start noise).
     pub fn new(cfg: &AlignConfig, initial: &Matrix3<f64>) -> Result<Self, AlignError> {
+        Self::from_start(cfg, &Start::given(*initial))
+    }
+
+    /// Start from `start`: the reference in the known-attitude mode, an analytic (coarse)
+    /// solution otherwise. Unknown mode: the start's error is the bias-driven part
+    /// `ε₀ = J b` ([`bias_attitude_jacobian`]: the coarse attitude absorbs the horizontal
+    /// accelerometer and the east gyro bias) plus its white-noise part, so
+    /// `P₀(ε, ε) = J P_b Jᵀ + κ² N`, `P₀(ε, b) = J P_b` — with independent blocks the level
+    /// σ would come out below the accelerometer-bias floor, and without `N` the heading σ
+    /// would ignore the gyro white noise. The EKF re-uses the data the start came from, so
+    /// the white-noise part is inflated (κ = 10, [`START_NOISE_INFLATION`]): the data are
+    /// not counted twice (posterior ≥ 0.995 of the data-only σ; with κ = 1 the heading σ
+    /// came out at floor/√2), while the EKF stays in its small-angle domain.
+    pub fn from_start(cfg: &AlignConfig, start: &Start) -> Result<Self, AlignError> {
         cfg.validate()?;
+        let initial = &start.c_b_n;
         let attitude = attitude_of(initial)?;
         let position = PositionFix::from_metres(
             cfg.position,
@@ -126,10 +144,15 @@ impl TraditionalAligner {
                 ))
             }
             Mode::UnknownAttitude => {
-                let s = cfg.attitude_prior_sigma();
-                for i in 0..3 {
-                    p[(6 + i, 6 + i)] = s[i] * s[i];
-                }
+                let j = bias_attitude_jacobian(cfg, initial);
+                let pb = p.fixed_view::<6, 6>(9, 9).into_owned();
+                let pee = j * pb * j.transpose()
+                    + start.noise_cov * (START_NOISE_INFLATION * START_NOISE_INFLATION);
+                let peb = j * pb;
+                p.fixed_view_mut::<3, 3>(6, 6).copy_from(&pee);
+                p.fixed_view_mut::<3, 6>(6, 9).copy_from(&peb);
+                p.fixed_view_mut::<6, 3>(9, 6).copy_from(&peb.transpose());
+                cap_at_pi(&mut p, 8);
                 None
             }
         };

@@ -82,3 +82,60 @@ fn unknown_attitude_runs_are_consistent() {
         }
     }
 }
+
+/// Issue "honest σ": a white-noise-only tactical log with a tight gyro-bias prior. The
+/// heading cannot be known better than the white-noise floor
+/// σ_ψ = √(ARW²/T + (4 VRW/(g T^1.5))²)/(Ω cos L) (≈ 1.8° here), so every method's heading
+/// σ is at least (0.99×) that floor and its error within 4σ on each seed (before: the
+/// fine aligners reported ≈ 0.07° from the prior alone, errors of 20-60σ).
+#[test]
+fn heading_sigma_respects_the_white_noise_floor() {
+    use taraz_align::{align_methods, AlignConfig, Method, Mode, Priors};
+    use taraz_imu::units::{DEG_PER_H, DEG_PER_SQRT_H, MICRO_G, MPS_PER_SQRT_H};
+    use taraz_imu::{sim::Scenario as Sim, ImuErrorSpec};
+    use taraz_sins::Attitude;
+    let site = taraz_earth::Geodetic::from_degrees(34.246, 58.0, 380.0);
+    let truth = Attitude::from_euler_degrees(0.36, 0.92, 90.66);
+    let (arw, vrw) = (0.138, 0.2);
+    let noise =
+        taraz_align::config::white_noise(arw * DEG_PER_SQRT_H, vrw * MPS_PER_SQRT_H).unwrap();
+    let mut cfg = AlignConfig::new(site, Mode::UnknownAttitude, noise);
+    cfg.priors = Priors {
+        accel_bias: 100.0 * MICRO_G,
+        gyro_bias: 0.01 * DEG_PER_H,
+        velocity: 0.01,
+    };
+    let t = 449.0;
+    let g = cfg.earth.gravity(site.lat, site.height);
+    let wh = cfg.earth.omega_ie * site.lat.cos();
+    let (a, v) = (arw * DEG_PER_SQRT_H, vrw * MPS_PER_SQRT_H);
+    let floor = (a * a / t + (4.0 * v / (g * t.powf(1.5))).powi(2)).sqrt() / wh;
+    for seed in 1..=4 {
+        let log = Sim::new(
+            site,
+            truth,
+            t,
+            100.0,
+            ImuErrorSpec::white_noise(arw, vrw),
+            seed,
+        )
+        .run()
+        .unwrap();
+        let res = align_methods(log.samples.iter(), &cfg, &Method::STATIC).unwrap();
+        for r in res {
+            let r = r.unwrap();
+            let s = r.attitude.sigma()[2];
+            let e = r.attitude.error_against(&truth)[2];
+            assert!(
+                s >= 0.99 * floor,
+                "{:?}: heading σ {s} < floor {floor}",
+                r.method
+            );
+            assert!(
+                e.abs() < 4.0 * s,
+                "{:?} seed {seed}: error {e} vs σ {s}",
+                r.method
+            );
+        }
+    }
+}
