@@ -127,7 +127,7 @@ pub struct AlignConfig {
 impl AlignConfig {
     /// Configuration with defaults: P propagated every 100 samples, updates every 100
     /// samples (1 Hz at 100 Hz), nominal step of the proposed method every 10 samples,
-    /// σ_v = 0.1 mm/s, σ_pos = 0.1 m, white attitude noise 0.01″, minimum 10 s, TRIAD.
+    /// σ_v = 0.1 mm/s, σ_pos = 0.1 m, white attitude noise 1e-4″, minimum 10 s, TRIAD.
     pub fn new(position: Geodetic, mode: Mode, noise: ImuNoise) -> Self {
         Self {
             earth: Earth::default(),
@@ -140,7 +140,7 @@ impl AlignConfig {
             nominal_interval: 10,
             velocity_sigma: 1e-4,
             position_sigma: 0.1,
-            attitude_white_sigma: 0.01 * ARCSEC,
+            attitude_white_sigma: 1e-4 * ARCSEC,
             min_duration: 10.0,
             coarse_method: CoarseMethod::Triad,
             bias_cov_model: BiasCovModel::SampleCovariance,
