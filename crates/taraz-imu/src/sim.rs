@@ -12,8 +12,9 @@
 //! displacement) and angular vibration to ω (first order: the attitude change it causes,
 //! of amplitude ω_rms/(2πf), is not fed back into f^b).
 //!
-//! Errors ([`ImuErrorSpec`]), per sample k at interval dt, measured = (1 + s) ⊙ true + b +
-//! n, then quantised (q · round(x/q)):
+//! Errors ([`ImuErrorSpec`]), per sample k at interval dt, measured = (I + diag s)(I + Γ)
+//! true + b + n (Γ the misalignment, [`SensorErrors::misalignment`]), then quantised
+//! (q · round(x/q)):
 //! - b = b_fixed + b_turn-on (drawn once, σ = `bias_sigma`) + x_GM,k + b_RW,k;
 //! - white n_k = (N/√dt) w_k;
 //! - Gauss–Markov, exact discrete form x_{k+1} = e^{−dt/T} x_k + σ √(1 − e^{−2dt/T}) w_k,
@@ -27,6 +28,9 @@
 //! evaluated once per run for the Gauss–Markov coefficient. The same seed gives the same
 //! output on any platform whose `exp` rounds the same (the ziggurat also calls `exp`/`ln`
 //! in its rare rejection branch). Sway and vibration use `sin`/`cos`.
+//!
+//! Multi-position schedules (static poses joined by smooth rotations, exact increments):
+//! [`PoseSchedule`], [`PoseScenario`].
 
 use std::f64::consts::PI;
 
@@ -40,6 +44,9 @@ use taraz_sins::{skew, stationary_sensor_outputs, Attitude};
 use crate::error::ImuError;
 use crate::sample::{DataForm, ImuLog, ImuMeta, ImuSample};
 use crate::spec::{ImuErrorSpec, SensorErrors};
+
+mod poses;
+pub use poses::{PoseRun, PoseScenario, PoseSchedule, Wobble};
 
 /// A time window `[start, end)` (s) with a smooth sin² envelope: the disturbance rises from
 /// zero at `start`, peaks mid-window and returns to zero (with zero slope) at `end`.
@@ -480,6 +487,14 @@ impl SensorNoise {
 
     /// Measured value for the true value `truth`, then advances the processes one step.
     pub fn apply(&mut self, truth: &Vector3<f64>) -> Vector3<f64> {
+        // Misalignment first, (I + Γ)·true; skipped when Γ = 0 so that the output of a spec
+        // without misalignment is bit-for-bit the same as before Γ existed.
+        let sensed = if self.spec.misalignment == Matrix3::zeros() {
+            *truth
+        } else {
+            truth + self.spec.misalignment * truth
+        };
+        let truth = &sensed;
         let mut out = truth + truth.component_mul(&self.scale) + self.bias + self.gm + self.rw;
         if self.white_sigma > 0.0 {
             out += normal3(&mut self.rng_white) * self.white_sigma;

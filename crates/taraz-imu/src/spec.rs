@@ -1,6 +1,7 @@
 //! IMU error specification (SI inside) and grade presets.
 //!
-//! Sensor model (project convention): measured = (1 + s) ⊙ true + b + n, with the bias
+//! Sensor model (project convention): measured = (I + diag s)(I + Γ) true + b + n, with Γ
+//! the (small-angle, zero-diagonal) misalignment matrix (zero unless set), the bias
 //! b = b₀ + b_GM(t) + b_RW(t) (constant, first-order Gauss–Markov, random walk) and white
 //! noise n, then quantised.
 //!
@@ -15,7 +16,7 @@
 use std::fmt;
 use std::str::FromStr;
 
-use nalgebra::Vector3;
+use nalgebra::{Matrix3, Vector3};
 
 use crate::error::ImuError;
 
@@ -142,6 +143,12 @@ pub struct SensorErrors {
     pub scale_factor: Vector3<f64>,
     /// σ of a random scale-factor error drawn once per run per axis (dimensionless).
     pub scale_factor_sigma: f64,
+    /// Fixed misalignment Γ (dimensionless small angles, rad; zero diagonal): the sensed
+    /// value before scale and bias is (I + Γ)·true, so row i of I + Γ is the sensitive axis
+    /// of sensor i in body axes (Γ_ij ≈ the tilt of axis i towards body axis j). Zero = the
+    /// axes are the body axes (then the simulator's output is bit-for-bit what it was before
+    /// this field existed).
+    pub misalignment: Matrix3<f64>,
     /// Quantisation step of the output (rad/s or m/s²); 0 = none.
     pub quantisation: f64,
 }
@@ -156,6 +163,7 @@ impl SensorErrors {
         random_walk: 0.0,
         scale_factor: Vector3::new(0.0, 0.0, 0.0),
         scale_factor_sigma: 0.0,
+        misalignment: Matrix3::new(0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0),
         quantisation: 0.0,
     };
 
@@ -199,6 +207,19 @@ impl SensorErrors {
                     "finite values",
                 ));
             }
+        }
+        if self.misalignment.iter().any(|v| !v.is_finite())
+            || (0..3).any(|i| self.misalignment[(i, i)] != 0.0)
+        {
+            let bad = (0..3)
+                .map(|i| self.misalignment[(i, i)])
+                .find(|v| *v != 0.0)
+                .unwrap_or(f64::NAN);
+            return Err(ImuError::param(
+                &format!("{which}.misalignment"),
+                bad,
+                "finite off-diagonal small angles with a zero diagonal (put scale errors in scale_factor)",
+            ));
         }
         nonneg("bias_sigma", self.bias_sigma)?;
         nonneg("white", self.white)?;
@@ -353,6 +374,7 @@ impl ImuErrorSpec {
                 random_walk: 0.0,
                 scale_factor: Vector3::zeros(),
                 scale_factor_sigma: 5e-6, // HG9900: gyro scale factor 5 ppm
+                misalignment: Matrix3::zeros(),
                 quantisation: 0.0,        // not modelled (increment output, fine quanta)
             },
             accel: SensorErrors {
@@ -369,6 +391,7 @@ impl ImuErrorSpec {
                 random_walk: 0.0,
                 scale_factor: Vector3::zeros(),
                 scale_factor_sigma: 100e-6, // HG9900: accel scale factor 100 ppm
+                misalignment: Matrix3::zeros(),
                 quantisation: 0.0,
             },
         }
@@ -393,6 +416,7 @@ impl ImuErrorSpec {
                 random_walk: 0.0,
                 scale_factor: Vector3::zeros(),
                 scale_factor_sigma: 150e-6, // assumed: HG1700-class scale factor 150 ppm
+                misalignment: Matrix3::zeros(),
                 quantisation: 0.0,
             },
             accel: SensorErrors {
@@ -407,6 +431,7 @@ impl ImuErrorSpec {
                 random_walk: 0.0,
                 scale_factor: Vector3::zeros(),
                 scale_factor_sigma: 300e-6, // assumed: HG1700-class scale factor 300 ppm
+                misalignment: Matrix3::zeros(),
                 quantisation: 0.0,
             },
         }
@@ -430,6 +455,7 @@ impl ImuErrorSpec {
                 random_walk: 0.0,
                 scale_factor: Vector3::zeros(),
                 scale_factor_sigma: 0.0, // factory calibrated; residual not modelled
+                misalignment: Matrix3::zeros(),
                 quantisation: 0.0,       // 32-bit output: quantisation negligible
             },
             accel: SensorErrors {
@@ -444,6 +470,7 @@ impl ImuErrorSpec {
                 random_walk: 0.0,
                 scale_factor: Vector3::zeros(),
                 scale_factor_sigma: 0.0,
+                misalignment: Matrix3::zeros(),
                 quantisation: 0.0,
             },
         }
@@ -468,6 +495,7 @@ impl ImuErrorSpec {
                 random_walk: 0.0,
                 scale_factor: Vector3::zeros(),
                 scale_factor_sigma: 0.01, // BMI160: sensitivity tolerance ±1 %
+                misalignment: Matrix3::zeros(),
                 // BMI160 at ±2000 °/s: 16.4 LSB/(°/s) → step 1/16.4 °/s.
                 quantisation: units::DEG / 16.4,
             },
@@ -483,6 +511,7 @@ impl ImuErrorSpec {
                 random_walk: 0.0,
                 scale_factor: Vector3::zeros(),
                 scale_factor_sigma: 0.01, // assumed ±1 % sensitivity tolerance
+                misalignment: Matrix3::zeros(),
                 // BMI160 at ±2 g: 16384 LSB/g → step 1/16384 g.
                 quantisation: units::G0 / 16384.0,
             },
@@ -508,6 +537,7 @@ impl ImuErrorSpec {
                 random_walk: 0.0,
                 scale_factor: Vector3::zeros(),
                 scale_factor_sigma: 0.0,
+                misalignment: Matrix3::zeros(),
                 quantisation: 0.05 * units::DEG, // ADIS16405: 0.05 °/s per LSB
             },
             accel: SensorErrors {
@@ -522,6 +552,7 @@ impl ImuErrorSpec {
                 random_walk: 0.0,
                 scale_factor: Vector3::zeros(),
                 scale_factor_sigma: 0.0,
+                misalignment: Matrix3::zeros(),
                 quantisation: 3.33 * units::MILLI_G, // ADIS16405: 3.33 mg per LSB
             },
         }
