@@ -176,6 +176,11 @@ pub struct CalibrationReport {
     pub accel_residuals: Vec<f64>,
     /// Gyro fit residual angles per transition (rad).
     pub gyro_residuals: Vec<f64>,
+    /// Accelerometer σ̂² ((m/s²)², SI): weighted residual sum of squares / (m − 9), the
+    /// variance of ‖a‖ − g for an interval of mean length that scales the covariance.
+    pub accel_residual_variance: f64,
+    /// Gyro σ̂² (rad², per residual component): sum of squares / (2(m − 1) − 9).
+    pub gyro_residual_variance: f64,
 }
 
 // ---- accelerometer -------------------------------------------------------------------
@@ -665,5 +670,7 @@ pub fn calibrate(log: &ImuLog, opts: &CalibOptions) -> Result<CalibrationReport,
         scan,
         accel_residuals,
         gyro_residuals,
+        accel_residual_variance: best.fit.sol.s2,
+        gyro_residual_variance: gsol.s2,
     })
 }

@@ -59,6 +59,8 @@ pub(crate) struct Solution {
     /// σ̂² (JᵀJ)⁻¹ with σ̂² = ‖r‖²/dof.
     pub covariance: DMatrix<f64>,
     pub correlation: DMatrix<f64>,
+    /// σ̂² = ‖r‖²/dof.
+    pub s2: f64,
 }
 
 /// Minimises ‖r(x)‖² from `x0`; `dof` is the number of independent residual components
@@ -100,6 +102,7 @@ pub(crate) fn solve<R: Residuals>(
         x,
         covariance,
         correlation,
+        s2,
     })
 }
 
