@@ -378,3 +378,93 @@ fn presets_hold_the_required_numbers() {
     assert!((a.accel.white - b.accel.white).abs() < 1e-15);
     assert!((DEG * 60.0 - std::f64::consts::PI / 3.0).abs() < 1e-15);
 }
+
+// ---- pose schedules --------------------------------------------------------------------
+
+mod poses {
+    use nalgebra::{Matrix3, UnitQuaternion, Vector3};
+    use taraz_earth::{Earth, Geodetic};
+    use taraz_imu::sim::{PoseScenario, PoseSchedule, Wobble};
+    use taraz_imu::{ImuErrorSpec, SensorErrors};
+
+    fn scenario(errors: ImuErrorSpec, omega_ie: f64) -> PoseScenario {
+        let schedule = PoseSchedule::random(6, 2.0, 1.5, 4)
+            .with_initial_static(3.0)
+            .with_wobble(Wobble {
+                pose: 2,
+                axis: Vector3::new(0.3, -1.0, 0.5),
+                amplitude: 0.05,
+                period: 0.4,
+                start: 0.3,
+                duration: 1.2,
+            });
+        let mut s = PoseScenario::new(
+            Geodetic::from_degrees(30.0, 0.0, 0.0),
+            schedule,
+            100.0,
+            errors,
+            9,
+        );
+        s.earth = Earth {
+            omega_ie,
+            ..Earth::default()
+        };
+        s
+    }
+
+    /// No coning from the simulator: with the Earth rate off every piece of motion turns
+    /// about one body axis, so the product of exp(Δθ_k) over the log reproduces the final
+    /// attitude to rounding (n ≈ 1650 products: ~1e-13), and a static pose reads exactly
+    /// −C_n^b g (Gauss–Legendre of a constant).
+    #[test]
+    fn increments_are_exact_and_static_poses_read_gravity() {
+        let sc = scenario(ImuErrorSpec::ideal(), 0.0);
+        let run = sc.run().unwrap();
+        let mut q = UnitQuaternion::identity();
+        for s in &run.log.samples {
+            q *= UnitQuaternion::from_scaled_axis(s.gyro * run.log.dt);
+        }
+        let c0 = sc.schedule.poses[0].c_b_n();
+        let c_end = sc.schedule.poses[5].c_b_n();
+        let err = (c0 * q.to_rotation_matrix().into_inner() - c_end).norm();
+        assert!(err < 1e-12, "attitude from increments off by {err:e}");
+        let (a, b) = sc.schedule.pose_window(4).unwrap();
+        let g_n = sc.earth.gravity_n(&sc.position);
+        let f_true = -(sc.schedule.poses[4].c_b_n().transpose() * g_n);
+        for s in run.log.samples.iter().filter(|s| s.t > a + 0.01 && s.t <= b) {
+            assert!((s.accel - f_true).norm() < 1e-13);
+        }
+    }
+
+    /// Misalignment, scale and bias go through the spec: measured = (I + diag s)(I + Γ) true
+    /// + b on a static pose (noise-free, exact to rounding).
+    #[test]
+    fn misalignment_scale_and_bias_applied_through_the_spec() {
+        let gamma = Matrix3::new(0.0, 1e-3, -2e-3, 3e-3, 0.0, 1e-3, -1e-3, 2e-3, 0.0);
+        let accel = SensorErrors {
+            misalignment: gamma,
+            scale_factor: Vector3::new(1e-3, -2e-3, 3e-3),
+            bias: Vector3::new(0.1, 0.2, -0.3),
+            ..SensorErrors::IDEAL
+        };
+        let spec = ImuErrorSpec {
+            accel,
+            ..ImuErrorSpec::ideal()
+        };
+        let ideal = scenario(ImuErrorSpec::ideal(), 7.292115e-5).run().unwrap();
+        let sc = scenario(spec, 7.292115e-5);
+        let run = sc.run().unwrap();
+        let m = Matrix3::from_diagonal(&Vector3::new(1.001, 0.998, 1.003))
+            * (Matrix3::identity() + gamma);
+        for (s, t) in run.log.samples.iter().zip(&ideal.log.samples).step_by(37) {
+            let want = m * t.accel + Vector3::new(0.1, 0.2, -0.3);
+            assert!((s.accel - want).norm() < 1e-13);
+            assert_eq!(s.gyro, t.gyro);
+        }
+        // A diagonal in Γ is a typed error (scale errors belong in scale_factor).
+        let mut bad = ImuErrorSpec::ideal();
+        bad.gyro.misalignment[(1, 1)] = 1e-3;
+        let e = scenario(bad, 0.0).run().unwrap_err();
+        assert!(e.to_string().contains("gyro.misalignment"), "{e}");
+    }
+}
