@@ -414,8 +414,8 @@ mod poses {
 
     /// No coning from the simulator: with the Earth rate off every piece of motion turns
     /// about one body axis, so the product of exp(Δθ_k) over the log reproduces the final
-    /// attitude to rounding (n ≈ 1650 products: ~1e-13), and a static pose reads exactly
-    /// −C_n^b g (Gauss–Legendre of a constant).
+    /// attitude to rounding (n ≈ 1650 products: ~1e-13), and a static pose reads −C_n^b g
+    /// (Gauss–Legendre of a constant) to the rounding of the time stamps.
     #[test]
     fn increments_are_exact_and_static_poses_read_gravity() {
         let sc = scenario(ImuErrorSpec::ideal(), 0.0);
@@ -432,7 +432,10 @@ mod poses {
         let g_n = sc.earth.gravity_n(&sc.position);
         let f_true = -(sc.schedule.poses[4].c_b_n().transpose() * g_n);
         for s in run.log.samples.iter().filter(|s| s.t > a + 0.01 && s.t <= b) {
-            assert!((s.accel - f_true).norm() < 1e-13);
+            // Exact but for the time stamps: the window [k dt, (k+1) dt) differs from dt by
+            // up to 2 ulp(t) ≈ 3.6e-15 s at t ≈ 15 s, 3.6e-13 of dt, i.e. ≈ 3.5e-12 m/s².
+            let e = (s.accel - f_true).norm();
+            assert!(e < 1e-11, "t {} error {e:e}", s.t);
         }
     }
 
