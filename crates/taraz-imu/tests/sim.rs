@@ -428,6 +428,17 @@ mod poses {
         let c_end = sc.schedule.poses[5].c_b_n();
         let err = (c0 * q.to_rotation_matrix().into_inner() - c_end).norm();
         assert!(err < 1e-12, "attitude from increments off by {err:e}");
+        // Each increment on its own (not only their product): during the first turn
+        // exp(Δθ_k) = C(t_k − dt)ᵀ C(t_k) to rounding (a midpoint-rate increment would be
+        // off by φ''' dt³/24 ≈ 1e-6 rad).
+        let (_, turn0) = sc.schedule.pose_window(0).unwrap();
+        for s in run.log.samples.iter().filter(|s| s.t > turn0 + 0.005 && s.t < turn0 + 1.5) {
+            let c_a = sc.attitude_at(s.t - run.log.dt).c_b_n();
+            let c_b = sc.attitude_at(s.t).c_b_n();
+            let rel = taraz_sins::so3_log(&(c_a.transpose() * c_b)).unwrap();
+            let e = (rel - s.gyro * run.log.dt).norm();
+            assert!(e < 1e-14, "t {}: increment off by {e:e} rad", s.t);
+        }
         let (a, b) = sc.schedule.pose_window(4).unwrap();
         let g_n = sc.earth.gravity_n(&sc.position);
         let f_true = -(sc.schedule.poses[4].c_b_n().transpose() * g_n);
