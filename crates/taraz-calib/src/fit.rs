@@ -174,6 +174,8 @@ pub struct CalibrationReport {
     pub scan: Vec<ScanEntry>,
     /// Accelerometer fit residuals ‖a‖ − g per interval (m/s²).
     pub accel_residuals: Vec<f64>,
+    /// The same with the nominal model, ‖nominal·f̃‖ − g per interval (m/s²).
+    pub accel_residuals_before: Vec<f64>,
     /// Gyro fit residual angles per transition (rad).
     pub gyro_residuals: Vec<f64>,
     /// Accelerometer σ̂² ((m/s²)², SI): weighted residual sum of squares / (m − 9), the
@@ -400,7 +402,6 @@ struct Candidate {
     rejected: Vec<Interval>,
     disturbed: Vec<Interval>,
     means: Vec<Vector3<f64>>,
-    weights: Vec<f64>,
     fit: AccelFit,
 }
 
@@ -512,7 +513,6 @@ pub fn calibrate(log: &ImuLog, opts: &CalibOptions) -> Result<CalibrationReport,
                         rejected,
                         disturbed: rep.disturbed,
                         means,
-                        weights,
                         fit,
                     });
                 }
@@ -536,11 +536,12 @@ pub fn calibrate(log: &ImuLog, opts: &CalibOptions) -> Result<CalibrationReport,
             expected: "at least one multiplier".to_string(),
         }));
     };
-    let _ = &best.weights;
 
     // Accelerometer result (SI-scaled).
     let (ta, ka, ba) = accel_model(&best.fit.sol.x);
-    let accel_before = rms(best.means.iter().map(|s| s.norm() - opts.gravity));
+    let accel_residuals_before: Vec<f64> =
+        best.means.iter().map(|s| s.norm() - opts.gravity).collect();
+    let accel_before = rms(accel_residuals_before.iter().copied());
     let accel_residuals: Vec<f64> = best
         .means
         .iter()
@@ -669,6 +670,7 @@ pub fn calibrate(log: &ImuLog, opts: &CalibOptions) -> Result<CalibrationReport,
         multiplier: best.multiplier,
         scan,
         accel_residuals,
+        accel_residuals_before,
         gyro_residuals,
         accel_residual_variance: best.fit.sol.s2,
         gyro_residual_variance: gsol.s2,
