@@ -46,7 +46,7 @@ fn main() {
             z2a[i] += (a[i] - ta[i]).powi(2) / rep.accel_covariance[(i, i)];
             z2g[i] += (g[i] - tg[i]).powi(2) / rep.gyro_covariance[(i, i)];
         }
-        if std::env::var("DIAG").is_ok() {
+        {
             // Residuals at the true parameters, standardised by the white-noise σ of each
             // interval mean (expect mean 0, RMS 1).
             let spec = support::spec();
@@ -57,24 +57,35 @@ fn main() {
                 .iter()
                 .map(|iv| {
                     let s = &sim.log.samples[iv.first..iv.end];
-                    let m = s.iter().map(|x| x.accel).sum::<nalgebra::Vector3<f64>>()
-                        / s.len() as f64;
+                    let m =
+                        s.iter().map(|x| x.accel).sum::<nalgebra::Vector3<f64>>() / s.len() as f64;
                     (truth.apply(&m).norm() - rep.calibration.gravity)
                         / (sig / (s.len() as f64).sqrt())
                 })
                 .collect();
             let mz = z.iter().sum::<f64>() / z.len() as f64;
             let rz = (z.iter().map(|v| v * v).sum::<f64>() / z.len() as f64).sqrt();
-            let nbar = rep.intervals.iter().map(|i| (i.end - i.first) as f64).sum::<f64>()
+            let nbar = rep
+                .intervals
+                .iter()
+                .map(|i| (i.end - i.first) as f64)
+                .sum::<f64>()
                 / rep.intervals.len() as f64;
             let known = sig * sig / nbar;
             let a = support::accel_vector(&rep.calibration.accel);
-            let nees_known = support::nees(&a, &ta, &rep.accel_covariance)
-                * rep.accel_residual_variance
-                / known;
+            let nees_known =
+                support::nees(&a, &ta, &rep.accel_covariance) * rep.accel_residual_variance / known;
             nk.push(nees_known);
-            println!("run {run}: NEES with the known σ {nees_known:.1}, σ̂/σ {:.2}", (rep.accel_residual_variance / known).sqrt());
-            println!("run {run}: residual at truth: mean z {mz:+.2}, RMS z {rz:.2}; first z {:.2}", z[0]);
+            if std::env::var("DIAG").is_ok() {
+                println!(
+                    "run {run}: NEES with the known σ {nees_known:.1}, σ̂/σ {:.2}",
+                    (rep.accel_residual_variance / known).sqrt()
+                );
+                println!(
+                    "run {run}: residual at truth: mean z {mz:+.2}, RMS z {rz:.2}; first z {:.2}",
+                    z[0]
+                );
+            }
         }
         if run == 0 {
             let c = &rep.calibration;
@@ -110,7 +121,11 @@ fn main() {
                 let s = rep.gyro_covariance[(i, i)].sqrt();
                 println!(
                     "  {:<26} est {:>+12.6e} true {:>+12.6e} err {:>+9.2e} σ {:.2e}",
-                    GYRO_PARAMS[i], g[i], tg[i], g[i] - tg[i], s
+                    GYRO_PARAMS[i],
+                    g[i],
+                    tg[i],
+                    g[i] - tg[i],
+                    s
                 );
             }
             println!(
@@ -124,6 +139,8 @@ fn main() {
     let mean = |v: &[f64]| v.iter().sum::<f64>() / v.len() as f64;
     // Average NEES of n runs of a 9-dof χ²: mean 9, σ = √(2·9/n); 95 % band ≈ ±1.96σ.
     let half = 1.96 * (18.0 / n).sqrt();
+    // With σ̂² estimated from m − 9 = 27 residual dof the NEES is 9·F(9, 27): mean 9·27/25.
+    println!("(with σ̂ from 27 residual dof the expected mean is 9·27/25 = 9.72)");
     println!(
         "{} runs: mean NEES accel {:.2}, gyro {:.2}; 95% band for 9 dof [{:.2}, {:.2}]",
         na.len(),
@@ -139,7 +156,10 @@ fn main() {
         sorted.iter().map(|v| format!("{v:.1}")).collect::<Vec<_>>()
     );
     if !nk.is_empty() {
-        println!("mean NEES accel with the known σ: {:.2}", nk.iter().sum::<f64>() / nk.len() as f64);
+        println!(
+            "mean NEES accel with the known σ: {:.2}",
+            nk.iter().sum::<f64>() / nk.len() as f64
+        );
     }
     println!("mean z² per parameter (1 = consistent):");
     println!("  accel {:?}", z2a.map(|v| format!("{:.2}", v / n)));
@@ -147,6 +167,12 @@ fn main() {
     println!("mean z per parameter (0 = unbiased, σ of the mean 1/√runs):");
     println!("  accel {:?}", z1a.map(|v| format!("{:+.2}", v / n)));
     println!("  gyro  {:?}", z1g.map(|v| format!("{:+.2}", v / n)));
-    println!("max |error| accel {:?}", worst_a.map(|v| format!("{v:.2e}")));
-    println!("max |error| gyro  {:?}", worst_g.map(|v| format!("{v:.2e}")));
+    println!(
+        "max |error| accel {:?}",
+        worst_a.map(|v| format!("{v:.2e}"))
+    );
+    println!(
+        "max |error| gyro  {:?}",
+        worst_g.map(|v| format!("{v:.2e}"))
+    );
 }

@@ -133,10 +133,18 @@ impl CalibOptions {
         }
         let (a, g) = self.units.nominal();
         if !(a.is_finite() && a > 0.0) {
-            return bad("accel_per_count", a, "a nominal sensitivity > 0 (m/s² per count)");
+            return bad(
+                "accel_per_count",
+                a,
+                "a nominal sensitivity > 0 (m/s² per count)",
+            );
         }
         if !(g.is_finite() && g > 0.0) {
-            return bad("gyro_per_count", g, "a nominal sensitivity > 0 (rad/s per count)");
+            return bad(
+                "gyro_per_count",
+                g,
+                "a nominal sensitivity > 0 (rad/s per count)",
+            );
         }
         Ok(())
     }
@@ -293,7 +301,9 @@ fn fit_accel(
         reason,
     })?;
     let (t, k, b) = accel_model(&sol.x);
-    let rms = rms(means.iter().map(|s| (t * (s - b).component_mul(&k)).norm() - g));
+    let rms = rms(means
+        .iter()
+        .map(|s| (t * (s - b).component_mul(&k)).norm() - g));
     Ok(AccelFit { sol, rms })
 }
 
@@ -469,8 +479,7 @@ pub fn calibrate(log: &ImuLog, opts: &CalibOptions) -> Result<CalibrationReport,
             .iter()
             .partition(|q| q.duration() >= opts.min_interval - 0.5 * si.dt);
         let first_ok = intervals.first().is_some_and(|f| {
-            f.first == 0
-                && f.stop >= t_start + opts.init_static - opts.window - 0.5 * si.dt
+            f.first == 0 && f.stop >= t_start + opts.init_static - opts.window - 0.5 * si.dt
         });
         if !first_ok {
             let found = intervals.first().map_or("none".to_string(), |f| {
@@ -530,11 +539,13 @@ pub fn calibrate(log: &ImuLog, opts: &CalibOptions) -> Result<CalibrationReport,
         }
     }
     let Some(best) = best else {
-        return Err(last_err.map(|(_, e)| e).unwrap_or(CalibError::InvalidOption {
-            name: "multipliers".to_string(),
-            value: 0.0,
-            expected: "at least one multiplier".to_string(),
-        }));
+        return Err(last_err
+            .map(|(_, e)| e)
+            .unwrap_or(CalibError::InvalidOption {
+                name: "multipliers".to_string(),
+                value: 0.0,
+                expected: "at least one multiplier".to_string(),
+            }));
     };
 
     // Accelerometer result (SI-scaled).
@@ -610,7 +621,17 @@ pub fn calibrate(log: &ImuLog, opts: &CalibOptions) -> Result<CalibrationReport,
     let gyro_before = rms(make(&raw_dirs, Vector3::zeros()).angles(&x0).into_iter());
 
     // To output units: K_raw = nominal K, b_raw = b / nominal.
-    let da = DVector::from_vec(vec![1.0, 1.0, 1.0, na, na, na, 1.0 / na, 1.0 / na, 1.0 / na]);
+    let da = DVector::from_vec(vec![
+        1.0,
+        1.0,
+        1.0,
+        na,
+        na,
+        na,
+        1.0 / na,
+        1.0 / na,
+        1.0 / na,
+    ]);
     let dg = DVector::from_vec(vec![1.0, 1.0, 1.0, 1.0, 1.0, 1.0, ng, ng, ng]);
     let scale_cov = |c: &DMatrix<f64>, d: &DVector<f64>| {
         let dm = DMatrix::from_diagonal(d);

@@ -316,8 +316,8 @@ impl Calibration {
                 return Err(CalibError::File {
                     what: "calibration JSON field `units`".to_string(),
                     reason: format!(
-                        "{u:?}: expected \"si\", or \"counts\" with accel_per_count and gyro_per_count"
-                    ),
+                    "{u:?}: expected \"si\", or \"counts\" with accel_per_count and gyro_per_count"
+                ),
                 })
             }
         };
@@ -335,7 +335,11 @@ impl Calibration {
             static_intervals: f.static_intervals,
         };
         for (name, t) in [("accel", &cal.accel), ("gyro", &cal.gyro)] {
-            let finite = t.misalignment.iter().chain(t.scale.iter()).chain(t.bias.iter());
+            let finite = t
+                .misalignment
+                .iter()
+                .chain(t.scale.iter())
+                .chain(t.bias.iter());
             if finite.clone().any(|v| !v.is_finite()) || t.scale.iter().any(|v| *v == 0.0) {
                 return Err(CalibError::File {
                     what: format!("calibration JSON field `{name}`"),

@@ -116,7 +116,9 @@ pub(crate) fn undetermined(g: &DMatrix<f64>, tau: f64) -> (usize, Vec<usize>) {
     let eig = SymmetricEigen::new(gtg);
     let lmax = eig.eigenvalues.iter().cloned().fold(0.0, f64::max);
     let null: Vec<usize> = (0..n)
-        .filter(|&i| !(eig.eigenvalues[i] >= tau * tau * lmax) || lmax == 0.0)
+        .filter(|&i| {
+            lmax == 0.0 || eig.eigenvalues[i].is_nan() || eig.eigenvalues[i] < tau * tau * lmax
+        })
         .collect();
     let params = (0..n)
         .filter(|&p| {

@@ -32,14 +32,24 @@ fn check_parameters(cal: &Calibration, rep: &taraz_calib::CalibrationReport) {
         let err = a[i] - ta[i];
         let sigma = rep.accel_covariance[(i, i)].sqrt();
         assert!(err.abs() < tol, "accel {i} {what}: error {err:e} > {tol:e}");
-        assert!(sigma < tol / 2.0, "accel {i}: σ {sigma:e} vs tolerance {tol:e}");
+        assert!(
+            sigma < tol / 2.0,
+            "accel {i}: σ {sigma:e} vs tolerance {tol:e}"
+        );
     }
     for i in 0..9 {
-        let tol = if i < 6 { 0.2 * MRAD } else { 100.0 * PPM * tg[i] };
+        let tol = if i < 6 {
+            0.2 * MRAD
+        } else {
+            100.0 * PPM * tg[i]
+        };
         let err = g[i] - tg[i];
         let sigma = rep.gyro_covariance[(i, i)].sqrt();
         assert!(err.abs() < tol, "gyro {i}: error {err:e} > {tol:e}");
-        assert!(sigma < tol / 2.0, "gyro {i}: σ {sigma:e} vs tolerance {tol:e}");
+        assert!(
+            sigma < tol / 2.0,
+            "gyro {i}: σ {sigma:e} vs tolerance {tol:e}"
+        );
     }
     // Gyro bias: mean of the ~9 s initial interval, σ = 0.0028°/s/√Hz/√9 s ≈ 1e-3 °/s, plus
     // the Earth rate (≤ 0.004 °/s) the mean also contains: 0.01 °/s is > 5σ + Earth rate.
@@ -70,7 +80,10 @@ fn consumer_imu_36_poses_recovered_within_tolerances() {
     // (the fit removes 9 of 36 degrees of freedom, so the expectation is √(27/36) ≈ 0.87×).
     let noise = noise_level(&rep, sim.log.dt);
     let after = rep.calibration.accel.residual_rms;
-    assert!(after < 1.2 * noise, "accel residual {after:e} vs noise {noise:e}");
+    assert!(
+        after < 1.2 * noise,
+        "accel residual {after:e} vs noise {noise:e}"
+    );
     assert!(rep.calibration.accel.residual_rms_before > 50.0 * noise);
     // Gyro: the angle residual budget per turn (RMS over the two axes ⊥ gravity):
     // accelerometer directions at both ends √2·√2·(σ_mean/g) ≈ 0.9e-4 rad; ARW
@@ -107,7 +120,10 @@ fn parameter_nees_in_chi2_band() {
         let dof = rep.intervals.len() - 9;
         let lo = taraz_filter::chi2_quantile(0.0005, dof as f64).unwrap() / dof as f64;
         let hi = taraz_filter::chi2_quantile(0.9995, dof as f64).unwrap() / dof as f64;
-        assert!(lo < ratio && ratio < hi, "run {run}: σ̂²/σ² = {ratio} outside [{lo}, {hi}]");
+        assert!(
+            lo < ratio && ratio < hi,
+            "run {run}: σ̂²/σ² = {ratio} outside [{lo}, {hi}]"
+        );
         let a = support::accel_vector(&rep.calibration.accel);
         sum_a += support::nees(&a, &ta, &rep.accel_covariance) * ratio;
         // Gyro: no closed-form σ (accelerometer directions + ARW + Earth rate), so the
@@ -148,7 +164,10 @@ fn rotations_about_one_axis_are_a_named_error() {
     let poses = (0..12)
         .map(|i| Attitude::from_euler(i as f64 * 30.0 * DEG, 0.0, 0.0))
         .collect();
-    let sim = support::simulate(PoseSchedule::new(poses, 3.0, 1.5).with_initial_static(10.0), 1);
+    let sim = support::simulate(
+        PoseSchedule::new(poses, 3.0, 1.5).with_initial_static(10.0),
+        1,
+    );
     let e = calibrate(&sim.log, &support::options()).unwrap_err();
     let msg = e.to_string();
     let und = expect_degenerate(
@@ -162,7 +181,10 @@ fn rotations_about_one_axis_are_a_named_error() {
         ],
     );
     assert!(!und.iter().any(|u| u == "accel.scale[1]"), "{und:?}");
-    assert!(msg.contains("accel.scale[0]") && msg.contains("poses"), "{msg}");
+    assert!(
+        msg.contains("accel.scale[0]") && msg.contains("poses"),
+        "{msg}"
+    );
 }
 
 #[test]
@@ -188,7 +210,8 @@ fn turns_never_about_gyro_z_leave_it_undetermined() {
     let mut c = Attitude::identity();
     let mut poses = vec![c];
     for i in 0..30 {
-        let angle = (40.0 + 37.0 * ((i * 7) % 5) as f64) * DEG * if i % 3 == 0 { -1.0 } else { 1.0 };
+        let angle =
+            (40.0 + 37.0 * ((i * 7) % 5) as f64) * DEG * if i % 3 == 0 { -1.0 } else { 1.0 };
         let step = if i % 2 == 0 {
             Attitude::from_euler(angle, 0.0, 0.0)
         } else {
@@ -197,7 +220,10 @@ fn turns_never_about_gyro_z_leave_it_undetermined() {
         c = c.compose(&step);
         poses.push(c);
     }
-    let sim = support::simulate(PoseSchedule::new(poses, 3.0, 1.5).with_initial_static(10.0), 2);
+    let sim = support::simulate(
+        PoseSchedule::new(poses, 3.0, 1.5).with_initial_static(10.0),
+        2,
+    );
     let e = calibrate(&sim.log, &support::options()).unwrap_err();
     let und = expect_degenerate(e, Sensor::Gyro, &["gyro.scale[2]"]);
     assert!(!und.iter().any(|u| u == "gyro.scale[0]"), "{und:?}");
@@ -244,8 +270,18 @@ fn calibration_file_round_trips_and_apply_removes_the_errors() {
     assert_eq!(back.static_intervals, cal.static_intervals);
     assert!((back.gyro.residual_rms / cal.gyro.residual_rms - 1.0).abs() < 1e-15);
     let json = cal.to_json();
-    for key in ["misalignment", "scale", "bias", "misalignment_sigma", "scale_sigma", "bias_sigma"] {
-        assert!(json["accel"][key].is_array() && json["gyro"][key].is_array(), "{key}");
+    for key in [
+        "misalignment",
+        "scale",
+        "bias",
+        "misalignment_sigma",
+        "scale_sigma",
+        "bias_sigma",
+    ] {
+        assert!(
+            json["accel"][key].is_array() && json["gyro"][key].is_array(),
+            "{key}"
+        );
     }
     assert!(json["accel"]["residual_rms_m_s2_before"].is_number());
     assert!(json["gyro"]["residual_rms_deg"].is_number());
@@ -266,8 +302,8 @@ fn calibration_file_round_trips_and_apply_removes_the_errors() {
         assert!((m.norm() - cal.gravity).abs() < 5.0 * noise);
     }
     // A damaged file is a typed error naming what is wrong.
-    let e = Calibration::from_json_str(r#"{"format":"taraz-calibration","version":1}"#)
-        .unwrap_err();
+    let e =
+        Calibration::from_json_str(r#"{"format":"taraz-calibration","version":1}"#).unwrap_err();
     assert!(matches!(e, CalibError::File { .. }), "{e}");
 }
 
@@ -307,7 +343,10 @@ fn bad_options_and_a_moving_start_are_typed_errors() {
     let sim = support::simulate(support::schedule(12, 3.0, 5), 5);
     let mut o = CalibOptions::new(f64::NAN);
     let e = calibrate(&sim.log, &o).unwrap_err();
-    assert!(matches!(&e, CalibError::InvalidOption { name, .. } if name == "gravity"), "{e}");
+    assert!(
+        matches!(&e, CalibError::InvalidOption { name, .. } if name == "gravity"),
+        "{e}"
+    );
     o = support::options();
     o.init_static = 20.0; // the first pose lasts 10 s
     let e = calibrate(&sim.log, &o).unwrap_err();

@@ -375,7 +375,7 @@ impl ImuErrorSpec {
                 scale_factor: Vector3::zeros(),
                 scale_factor_sigma: 5e-6, // HG9900: gyro scale factor 5 ppm
                 misalignment: Matrix3::zeros(),
-                quantisation: 0.0,        // not modelled (increment output, fine quanta)
+                quantisation: 0.0, // not modelled (increment output, fine quanta)
             },
             accel: SensorErrors {
                 bias: Vector3::zeros(),
@@ -456,7 +456,7 @@ impl ImuErrorSpec {
                 scale_factor: Vector3::zeros(),
                 scale_factor_sigma: 0.0, // factory calibrated; residual not modelled
                 misalignment: Matrix3::zeros(),
-                quantisation: 0.0,       // 32-bit output: quantisation negligible
+                quantisation: 0.0, // 32-bit output: quantisation negligible
             },
             accel: SensorErrors {
                 bias: Vector3::zeros(),

@@ -432,7 +432,12 @@ mod poses {
         // exp(Δθ_k) = C(t_k − dt)ᵀ C(t_k) to rounding (a midpoint-rate increment would be
         // off by φ''' dt³/24 ≈ 1e-6 rad).
         let (_, turn0) = sc.schedule.pose_window(0).unwrap();
-        for s in run.log.samples.iter().filter(|s| s.t > turn0 + 0.005 && s.t < turn0 + 1.5) {
+        for s in run
+            .log
+            .samples
+            .iter()
+            .filter(|s| s.t > turn0 + 0.005 && s.t < turn0 + 1.5)
+        {
             let c_a = sc.attitude_at(s.t - run.log.dt).c_b_n();
             let c_b = sc.attitude_at(s.t).c_b_n();
             let rel = taraz_sins::so3_log(&(c_a.transpose() * c_b)).unwrap();
@@ -442,7 +447,12 @@ mod poses {
         let (a, b) = sc.schedule.pose_window(4).unwrap();
         let g_n = sc.earth.gravity_n(&sc.position);
         let f_true = -(sc.schedule.poses[4].c_b_n().transpose() * g_n);
-        for s in run.log.samples.iter().filter(|s| s.t > a + 0.01 && s.t <= b) {
+        for s in run
+            .log
+            .samples
+            .iter()
+            .filter(|s| s.t > a + 0.01 && s.t <= b)
+        {
             // Exact but for the time stamps: the window [k dt, (k+1) dt) differs from dt by
             // up to 2 ulp(t) ≈ 3.6e-15 s at t ≈ 15 s, 3.6e-13 of dt, i.e. ≈ 3.5e-12 m/s².
             let e = (s.accel - f_true).norm();

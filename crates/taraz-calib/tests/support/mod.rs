@@ -8,7 +8,7 @@ use nalgebra::{Matrix3, Vector3};
 use taraz_calib::{CalibOptions, TriadCalibration};
 use taraz_earth::Geodetic;
 use taraz_imu::sim::{PoseRun, PoseScenario, PoseSchedule};
-use taraz_imu::units::{gyro_density_deg_s_sqrt_hz, accel_density_ug_sqrt_hz, DEG, MILLI_G};
+use taraz_imu::units::{accel_density_ug_sqrt_hz, gyro_density_deg_s_sqrt_hz, DEG, MILLI_G};
 use taraz_imu::{ImuErrorSpec, SensorErrors};
 
 pub const RATE_HZ: f64 = 100.0;

@@ -71,9 +71,14 @@ pub struct PoseSchedule {
 enum Profile {
     Still,
     /// φ = Φ (u − sin 2πu / 2π).
-    Turn { angle: f64 },
+    Turn {
+        angle: f64,
+    },
     /// φ = A sin²(πu) sin(2π (t − t0)/P).
-    Wobble { amplitude: f64, period: f64 },
+    Wobble {
+        amplitude: f64,
+        period: f64,
+    },
 }
 
 #[derive(Debug, Clone, Copy, PartialEq)]
@@ -248,17 +253,18 @@ impl PoseSchedule {
     /// The time line as segments (static, turn, wobble), in order and contiguous.
     fn segments(&self) -> Vec<Segment> {
         let mut out = Vec::new();
-        let mut push = |t0: f64, t1: f64, base: Matrix3<f64>, axis: Vector3<f64>, profile: Profile| {
-            if t1 > t0 {
-                out.push(Segment {
-                    t0,
-                    t1,
-                    base,
-                    axis,
-                    profile,
-                });
-            }
-        };
+        let mut push =
+            |t0: f64, t1: f64, base: Matrix3<f64>, axis: Vector3<f64>, profile: Profile| {
+                if t1 > t0 {
+                    out.push(Segment {
+                        t0,
+                        t1,
+                        base,
+                        axis,
+                        profile,
+                    });
+                }
+            };
         for (i, pose) in self.poses.iter().enumerate() {
             let c = pose.c_b_n();
             // Pose window is known to exist for every i < len.
@@ -296,13 +302,7 @@ impl PoseSchedule {
                 } else {
                     Vector3::zeros()
                 };
-                push(
-                    b,
-                    b + self.transition,
-                    c,
-                    axis,
-                    Profile::Turn { angle },
-                );
+                push(b, b + self.transition, c, axis, Profile::Turn { angle });
             }
         }
         out
