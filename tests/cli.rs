@@ -803,3 +803,74 @@ fn monte_carlo_json_has_the_attitude_nees() {
         assert!(sig.iter().all(|v| f(v) > 0.0), "{m}");
     }
 }
+
+/// `taraz calibrate` on a simulated 24-pose log (1000 ppm scale errors, 10 mg biases):
+/// the JSON holds the documented keys, the |f| − g residual drops by more than 10× (the
+/// accuracy itself is taraz-calib's tests); a single-pose log is a usage error.
+#[test]
+fn calibrate_a_pose_log() {
+    use nalgebra::{Matrix3, Vector3};
+    use taraz_imu::sim::{PoseScenario, PoseSchedule};
+    use taraz_imu::units::{accel_density_ug_sqrt_hz, gyro_density_deg_s_sqrt_hz, DEG, MILLI_G};
+    use taraz_imu::{DataForm, ImuErrorSpec, SensorErrors};
+    let mut accel = SensorErrors::white_only(accel_density_ug_sqrt_hz(70.0));
+    accel.scale_factor = Vector3::new(1000e-6, -1000e-6, 1000e-6);
+    accel.misalignment = Matrix3::new(0.0, 1e-3, -1e-3, 0.0, 0.0, 1e-3, 0.0, 0.0, 0.0);
+    accel.bias = Vector3::new(10.0, -10.0, 10.0) * MILLI_G;
+    let mut gyro = SensorErrors::white_only(gyro_density_deg_s_sqrt_hz(0.0028));
+    gyro.bias = Vector3::new(0.5, -0.5, 0.5) * DEG;
+    let spec = ImuErrorSpec {
+        name: "cli test".into(),
+        gyro,
+        accel,
+    };
+    let pos = taraz_earth::Geodetic::from_degrees(45.0, 10.0, 100.0);
+    let schedule = PoseSchedule::random(24, 3.0, 1.5, 3).with_initial_static(10.0);
+    let run = PoseScenario::new(pos, schedule, 100.0, spec, 3)
+        .run()
+        .unwrap();
+    let dir = TempDir::new().unwrap();
+    let log = dir.path().join("poses.csv");
+    let mut buf = Vec::new();
+    taraz_imu::io::write_csv(&mut buf, &run.log, DataForm::Rate).unwrap();
+    fs::write(&log, buf).unwrap();
+    let out = taraz()
+        .arg("calibrate")
+        .arg(&log)
+        .args(["--lat", "45", "--height", "100", "--json", "-"])
+        .output()
+        .unwrap();
+    assert!(
+        out.status.success(),
+        "{}",
+        String::from_utf8_lossy(&out.stderr)
+    );
+    let j: Value = serde_json::from_slice(&out.stdout).unwrap();
+    for key in ["misalignment", "scale", "bias"] {
+        assert!(j["accel"][key].is_array(), "accel.{key}");
+        assert!(
+            j["accel"][format!("{key}_sigma")].is_array(),
+            "accel.{key}_sigma"
+        );
+        assert!(j["gyro"][key].is_array(), "gyro.{key}");
+    }
+    assert!(j["static_intervals"].as_array().unwrap().len() >= 20);
+    let after = j["accel"]["residual_rms_m_s2"].as_f64().unwrap();
+    let before = j["accel"]["residual_rms_m_s2_before"].as_f64().unwrap();
+    assert!(after < 0.1 * before, "residual {before} → {after}");
+    // the static log of the other tests has one pose: the fit is degenerate
+    let (static_log, _) = simulate(dir.path(), &[], "static.csv");
+    let out = taraz()
+        .arg("calibrate")
+        .arg(&static_log)
+        .args(["--lat", "34.35", "--height", "1000"])
+        .output()
+        .unwrap();
+    assert_eq!(
+        out.status.code(),
+        Some(2),
+        "{}",
+        String::from_utf8_lossy(&out.stderr)
+    );
+    assert!(out.stdout.is_empty());
+}

@@ -10,8 +10,8 @@ use clap::Args;
 use taraz_calib::{calibrate, CalibOptions, CalibrationReport, InputUnits};
 use taraz_imu::spec::units::{DEG, MILLI_G};
 
-use super::align::LogArgs;
 use super::cli_error::{require_extension, write_json, CliError};
+use super::log_args::LogArgs;
 use super::plot::{self, AlignPlot, Series};
 
 /// Options of `taraz calibrate`.
@@ -27,7 +27,12 @@ pub struct CalibrateArgs {
     #[arg(long, value_name = "DEG", allow_hyphen_values = true)]
     pub lat: Option<f64>,
     /// Height above the ellipsoid (m) for normal gravity.
-    #[arg(long, value_name = "M", default_value_t = 0.0, allow_hyphen_values = true)]
+    #[arg(
+        long,
+        value_name = "M",
+        default_value_t = 0.0,
+        allow_hyphen_values = true
+    )]
     pub height: f64,
     /// Length of the initial static interval at the start of the log (s).
     #[arg(long, value_name = "S", default_value_t = 10.0)]

@@ -7,6 +7,7 @@ use clap::{Parser, Subcommand};
 pub mod align;
 pub mod align_output;
 pub mod allan;
+pub mod calibrate;
 pub mod cli_error;
 pub mod common;
 pub mod log_args;
@@ -38,6 +39,8 @@ pub enum Command {
     Simulate(simulate::SimulateArgs),
     /// Allan deviation of a log per axis with the fitted noise terms.
     Allan(allan::AllanArgs),
+    /// Multi-position accelerometer and gyro calibration without a turntable.
+    Calibrate(calibrate::CalibrateArgs),
     /// Rank and unobservable directions of the static error model.
     Observability(observability::ObservabilityArgs),
 }
@@ -55,6 +58,7 @@ pub fn run() -> Result<(), String> {
         Some(Command::Align(a)) => cli_error::exit_on_error(align::run(&a)),
         Some(Command::Simulate(a)) => cli_error::exit_on_error(simulate::run(&a)),
         Some(Command::Allan(a)) => cli_error::exit_on_error(allan::run(&a)),
+        Some(Command::Calibrate(a)) => cli_error::exit_on_error(calibrate::run(&a)),
         Some(Command::Observability(a)) => cli_error::exit_on_error(observability::run(&a)),
     }
 }
