@@ -173,7 +173,10 @@ pub fn update_with_innovation<const N: usize, const M: usize>(
     check_finite(r.as_slice(), "R")?;
     check_finite(prior.mean.as_slice(), "prior mean")?;
     check_finite(prior.cov.as_slice(), "prior covariance")?;
-    let ph_t = prior.cov * h.transpose();
+    let mut ph_t = SMatrix::<f64, N, M>::zeros();
+    for i in 0..M {
+        ph_t.set_column(i, &mul_sparse(&prior.cov, &h.row(i).transpose()));
+    }
     let s = symmetrize(&(h * ph_t + r));
     let chol = Cholesky::new(s).ok_or(FilterError::InnovationNotPositiveDefinite)?;
     let nis = innovation.dot(&chol.solve(innovation));
@@ -253,7 +256,7 @@ fn sequential_update<const N: usize, const M: usize>(
         let hi = h.row(i).transpose(); // N×1
         let ri = r[(i, i)];
         let nu = innovation[i] - hi.dot(&(mean - prior.mean));
-        let p_h = cov * hi;
+        let p_h = mul_sparse(&cov, &hi);
         let si = hi.dot(&p_h) + ri;
         if si.is_nan() || si <= 0.0 {
             return Err(FilterError::InnovationNotPositiveDefinite);
@@ -279,9 +282,23 @@ fn joseph_rank_one<const N: usize>(
     h: &SVector<f64, N>,
     r: f64,
 ) -> SMatrix<f64, N, N> {
-    let a = cov - k * p_h.transpose();
-    let a_h = a * h;
-    symmetrize(&(a - a_h * k.transpose() + k * k.transpose() * r))
+    let mut a = cov - k * p_h.transpose();
+    let a_h = mul_sparse(&a, h);
+    // A − (A h) kᵀ + r k kᵀ = A + (r k − A h) kᵀ: one rank-one term
+    a.ger(1.0, &(k * r - a_h), k, 1.0);
+    symmetrize(&a)
+}
+
+/// `P h` skipping the zero entries of `h` (measurement rows are usually sparse: a
+/// zero-velocity row has 1 non-zero of 15); exact, since the inputs are checked finite.
+fn mul_sparse<const N: usize>(p: &SMatrix<f64, N, N>, h: &SVector<f64, N>) -> SVector<f64, N> {
+    let mut out = SVector::<f64, N>::zeros();
+    for (j, &c) in h.iter().enumerate() {
+        if c != 0.0 {
+            out.axpy(c, &p.column(j), 1.0);
+        }
+    }
+    out
 }
 
 /// In-place scalar linear update `z = h·x + w`, `Var(w) = r`, with a sparse row `h` given

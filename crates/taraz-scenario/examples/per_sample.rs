@@ -7,9 +7,16 @@ fn main() {
     let cfg = s.config(1);
     let c0 = s.reference(1).map(|r| r.0.c_b_n()).unwrap();
     let log: Vec<ImuSample> = s.stream(1).unwrap().collect();
+    let only = std::env::args().nth(1);
+    let reps: usize = std::env::args()
+        .nth(2)
+        .map_or(30, |r| r.parse().unwrap_or(30));
     for name in ["traditional", "proposed"] {
+        if only.as_deref().is_some_and(|o| o != name) {
+            continue;
+        }
         let mut best = f64::MAX;
-        for _ in 0..30 {
+        for _ in 0..reps {
             let t = std::time::Instant::now();
             let mut a: Box<dyn Aligner> = if name == "traditional" {
                 Box::new(TraditionalAligner::new(&cfg, &c0).unwrap())

@@ -337,16 +337,22 @@ fn check_state(s: &NavState) -> Result<(), MechanisationError> {
 pub struct IncrementBlocks {
     /// Samples per block.
     pub every: usize,
-    sum: Option<Increments>,
+    sum: Increments,
     count: usize,
 }
+
+const NO_INCREMENT: Increments = Increments {
+    dtheta: Vector3::new(0.0, 0.0, 0.0),
+    dv: Vector3::new(0.0, 0.0, 0.0),
+    dt: 0.0,
+};
 
 impl IncrementBlocks {
     /// Blocks of `every` samples.
     pub fn new(every: usize) -> Self {
         Self {
             every,
-            sum: None,
+            sum: NO_INCREMENT,
             count: 0,
         }
     }
@@ -356,37 +362,28 @@ impl IncrementBlocks {
         self.count
     }
 
-    /// The open block with `inc` added, without changing `self`.
-    fn added(&self, inc: &Increments) -> Increments {
-        match self.sum {
-            Some(s) => Increments {
-                dtheta: s.dtheta + inc.dtheta,
-                dv: s.dv + inc.dv,
-                dt: s.dt + inc.dt,
-            },
-            None => *inc,
-        }
-    }
-
     /// Adds one sample; returns the completed block when this sample completes it.
     #[inline]
     pub fn add(&mut self, inc: &Increments) -> Option<Increments> {
-        let sum = self.added(inc);
-        if self.count + 1 < self.every.max(1) {
-            self.sum = Some(sum);
-            self.count += 1;
+        self.sum.dtheta += inc.dtheta;
+        self.sum.dv += inc.dv;
+        self.sum.dt += inc.dt;
+        self.count += 1;
+        if self.count < self.every.max(1) {
             None
         } else {
-            self.sum = None;
             self.count = 0;
-            Some(sum)
+            Some(std::mem::replace(&mut self.sum, NO_INCREMENT))
         }
     }
 
     /// Takes the open (partial) block, if any.
     pub fn take(&mut self) -> Option<Increments> {
+        if self.count == 0 {
+            return None;
+        }
         self.count = 0;
-        self.sum.take()
+        Some(std::mem::replace(&mut self.sum, NO_INCREMENT))
     }
 }
 
