@@ -38,10 +38,16 @@ mod discretize;
 mod error;
 mod filters;
 mod gaussian;
+mod information;
 mod jacobian;
+mod linalg;
 mod model;
 mod observability;
+mod sigma;
 mod smoother;
+mod sqrt;
+mod store;
+mod ud;
 mod update;
 
 pub use augment::{Augmented, AugmentedNominal};
@@ -51,13 +57,18 @@ pub use discretize::{discretize, series, series_taylor, van_loan, DiscreteModel,
 pub use error::{FilterError, Result};
 pub use filters::{Ekf, ErrorMeasurement, ErrorState, Inject, Kf};
 pub use gaussian::{symmetrize, Gaussian};
+pub use information::Information;
 pub use jacobian::numeric_jacobian;
 pub use model::{
     dense_covariance, LinearContinuous, LinearDiscrete, LinearMeasurement, Linearization,
     MeasurementJacobian, MeasurementModel, ProcessJacobian, ProcessModel,
 };
 pub use observability::{describe, observability, Observability, RANK_TOL};
+pub use sigma::{sigma_points, SigmaErrorMeasurement, SigmaPoints, SigmaWeights, SqrtUkf, Ukf};
 pub use smoother::{rts_smooth, RtsSmoother, RtsStep};
+pub use sqrt::SqrtGaussian;
+pub use store::{CovarianceForm, CovarianceStore, ErrorStateWith, FormState};
+pub use ud::{ud_factor, UdGaussian};
 pub use update::{
     predict_discrete, update_linear, update_scalar_sparse, update_with_gain,
     update_with_innovation, CovarianceUpdate, Gate, UpdateOptions, UpdateOutcome, UpdateReport,
