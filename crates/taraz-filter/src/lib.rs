@@ -25,6 +25,12 @@
 //! * Observability of an LTI pair `(F, H)`: [`observability()`] (Krylov rank, unobservable
 //!   directions, degree of observability), [`describe`] (a direction as named states).
 //! * Smoothing: [`RtsSmoother`]. Testing aid: [`numeric_jacobian`].
+//! * Other forms (generic over the scalar `T: RealField`, `f64` default): square root
+//!   [`SqrtGaussian`], UD [`UdGaussian`] (Bierman update, Thornton time update),
+//!   information [`Information`] (diffuse priors); sigma-point filters [`Ukf`]
+//!   (unscented or cubature, [`SigmaPoints`]) and [`SqrtUkf`]; the error-state filter
+//!   over a chosen covariance representation [`ErrorStateWith`] / [`CovarianceStore`] /
+//!   [`CovarianceForm`]. All report through the shared [`UpdateReport`] and [`Gate`].
 //!
 //! All steps are pure functions: they borrow the state and return a new one, so an
 //! error ([`FilterError`]) leaves the caller's state untouched. Dimension mismatches are

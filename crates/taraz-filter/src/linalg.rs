@@ -15,6 +15,11 @@ pub(crate) fn check_finite_t<T: RealField + Copy>(values: &[T], what: &'static s
     }
 }
 
+/// `x > 0` (false for NaN): the form of the checks that must reject NaN.
+pub(crate) fn positive<T: RealField + Copy>(x: T) -> bool {
+    x > T::zero()
+}
+
 /// `|x|` without the `Signed`/`ComplexField` method ambiguity.
 pub(crate) fn abs_t<T: RealField + Copy>(x: T) -> T {
     if x < T::zero() {
@@ -125,7 +130,7 @@ pub(crate) fn chol_rank1<T: RealField + Copy, const N: usize>(
     for k in 0..N {
         let skk = s[(k, k)];
         let r2 = skk * skk + sign * v[k] * v[k];
-        if !(r2 > T::zero()) || !(skk > T::zero()) {
+        if !positive(r2) || !positive(skk) {
             if v[k] == T::zero() && skk >= T::zero() && !downdate {
                 continue;
             }

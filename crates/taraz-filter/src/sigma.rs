@@ -9,7 +9,9 @@ use nalgebra::{Cholesky, DMatrix, RealField, SMatrix, SVector};
 use crate::error::{check_finite, FilterError, Result};
 use crate::filters::{ErrorMeasurement, ErrorState, Inject};
 use crate::gaussian::{symmetrize, Gaussian};
-use crate::linalg::{check_finite_t, chol_rank1, fixed, from_f64, psd_sqrt, report, sqrt_t, tria};
+use crate::linalg::{
+    check_finite_t, chol_rank1, fixed, from_f64, positive, psd_sqrt, report, sqrt_t, tria,
+};
 use crate::model::{MeasurementModel, ProcessJacobian, ProcessModel};
 use crate::sqrt::SqrtGaussian;
 use crate::update::{Gate, UpdateOptions, UpdateReport, Updated};
@@ -71,7 +73,7 @@ impl SigmaPoints {
                 check_finite(&[alpha, beta, kappa], "sigma-point parameters")?;
                 let lambda = alpha * alpha * (nf + kappa) - nf;
                 let c = nf + lambda;
-                if !(c > 0.0) || alpha == 0.0 {
+                if !positive(c) || alpha == 0.0 {
                     return Err(FilterError::InvalidArgument(
                         "unscented transform needs α ≠ 0 and n + λ > 0",
                     ));

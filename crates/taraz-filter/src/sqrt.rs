@@ -7,7 +7,7 @@ use nalgebra::{Cholesky, DMatrix, RealField, SMatrix, SVector};
 
 use crate::error::{FilterError, Result};
 use crate::gaussian::Gaussian;
-use crate::linalg::{check_finite_t, fixed, psd_sqrt, report, to_f64, tria};
+use crate::linalg::{check_finite_t, fixed, positive, psd_sqrt, report, to_f64, tria};
 use crate::update::{Gate, UpdateReport};
 
 /// A Gaussian `𝒩(mean, S Sᵀ)` carried by its lower-triangular factor `S` (non-negative
@@ -126,7 +126,7 @@ impl<const N: usize, T: RealField + Copy> SqrtGaussian<N, T> {
         let w = se
             .solve_lower_triangular(innovation)
             .ok_or(FilterError::InnovationNotPositiveDefinite)?;
-        if (0..M).any(|i| !(se[(i, i)] > T::zero())) {
+        if (0..M).any(|i| !positive(se[(i, i)])) {
             return Err(FilterError::InnovationNotPositiveDefinite);
         }
         let nis = w.dot(&w);

@@ -8,7 +8,7 @@ use nalgebra::{Cholesky, DMatrix, RealField, SMatrix, SVector};
 
 use crate::error::{FilterError, Result};
 use crate::gaussian::Gaussian;
-use crate::linalg::{abs_t, check_finite_t, from_f64, report, to_f64};
+use crate::linalg::{abs_t, check_finite_t, from_f64, positive, report, to_f64};
 use crate::update::{Gate, UpdateReport};
 
 /// A Gaussian `𝒩(mean, U D Uᵀ)`.
@@ -119,7 +119,7 @@ impl<const N: usize, T: RealField + Copy> UdGaussian<N, T> {
                 dj += wk * w[(j, k)] * w[(j, k)];
             }
             d[j] = dj;
-            if !(dj > T::zero()) {
+            if !positive(dj) {
                 continue;
             }
             for i in 0..j {
@@ -148,7 +148,7 @@ impl<const N: usize, T: RealField + Copy> UdGaussian<N, T> {
     /// `d⁺_j = d_j α_{j−1}/α_j`, `U⁺_ij = U_ij − (f_j/α_{j−1}) b_i`, `b_i += U_ij g_j`
     /// (`i < j`, `b_j = g_j`); gain `k = b / α_N`.
     pub fn update_scalar(&self, innovation: T, h: &SVector<T, N>, r: T) -> Result<(Self, T)> {
-        if !(r > T::zero()) {
+        if !positive(r) {
             return Err(FilterError::InnovationNotPositiveDefinite);
         }
         let f = self.u.transpose() * h;
@@ -169,7 +169,7 @@ impl<const N: usize, T: RealField + Copy> UdGaussian<N, T> {
                 b[i] += uij * g[j];
             }
         }
-        if !(alpha > T::zero()) {
+        if !positive(alpha) {
             return Err(FilterError::InnovationNotPositiveDefinite);
         }
         let mean = self.mean + b * (innovation / alpha);

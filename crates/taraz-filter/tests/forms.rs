@@ -3,8 +3,9 @@
 //!
 //! Tolerances: a backward-stable update/propagation has a relative forward error in `P`
 //! of order `N ε κ` (κ the condition number of the problem; `κ(P)·κ(Φ)` here, the
-//! factor of `κ(Φ)` for `Φ`; for the information form `κ(Φ)² κ(I + M Q_d)`, as it
-//! applies `Φ⁻¹` on both sides and solves with `I + M Q_d`), with `N` floored at 8 because a
+//! factor of `κ(Φ)` for `Φ`; for the information form `κ(Φ)² κ(I + M Q_d) κ(P)`, as
+//! it applies `Φ⁻¹` on both sides, solves with `I + M Q_d` and goes through `P ↔ P⁻¹`,
+//! which squares the effect of κ(P)), with `N` floored at 8 because a
 //! step performs a fixed number of products, factorisations and solves whatever `N`.
 //! Both the form under test and the Joseph reference carry such an error, over four
 //! steps; the bound is `C_TOL · max(N, 8) ε κ` with `C_TOL = 100` (the largest ratio
@@ -118,9 +119,12 @@ fn run_agreement<const N: usize, const M: usize>(seed: u64, log_kappa: f64) -> f
         let phi_inv = phi.try_inverse().expect("Φ = I + small is invertible");
         let m = phi_inv.transpose() * info.matrix * phi_inv;
         let kappa_a = cond(&(SMatrix::<f64, N, N>::identity() + m * qd));
+        // ... and it goes through P ↔ P⁻¹ (a relative error ε κ(P) in Y becomes
+        // ε κ(P)² in P): one more factor κ(P).
+        let kappa_p = cond(&joseph.cov);
         let mut check = |name: &str, mean: SVector<f64, N>, cov: SMatrix<f64, N, N>| {
             let tol = if name == "information" {
-                tol * kappa_a * kappa_phi
+                tol * kappa_a * kappa_phi * kappa_p
             } else {
                 tol
             };
@@ -193,7 +197,11 @@ impl<const N: usize> Inject<N> for Zero {
 macro_rules! agreement {
     ($name:ident, $n:literal, $m:literal) => {
         proptest! {
-            #![proptest_config(ProptestConfig::with_cases(6))]
+            #![proptest_config(ProptestConfig {
+                cases: 6,
+                rng_seed: proptest::test_runner::RngSeed::Fixed(0x7a7a_2026),
+                ..ProptestConfig::default()
+            })]
             #[test]
             fn $name(seed in any::<u64>(), log_kappa in 0.0f64..6.0) {
                 let w = run_agreement::<$n, $m>(seed, log_kappa);
@@ -434,4 +442,60 @@ fn conversions_round_trip() {
     let w: ErrorStateWith<Zero, 6, Gaussian<6>> = es.clone().into();
     let back: ErrorState<Zero, 6> = w.into();
     assert_eq!(back, es);
+}
+
+/// `x ↦ x²` (scalar), for the unscented transform's exactness on a quadratic.
+struct Square;
+impl taraz_filter::ProcessModel<1> for Square {
+    fn propagate(&self, x: &SVector<f64, 1>, _u: &SVector<f64, 0>, _dt: f64) -> SVector<f64, 1> {
+        SVector::<f64, 1>::new(x[0] * x[0])
+    }
+}
+
+/// `y = x²`, `x ~ 𝒩(μ, σ²)`: `E y = μ² + σ²`, `Var y = 4μ²σ² + 2σ⁴`. The scaled UT with
+/// `α = 1, β = 2, κ = 0` (centre covariance weight `1 − α² + β = 2`) and with
+/// `α = 1, β = 0, κ = 2` (`n + κ = 3`) reproduces both exactly; the cubature rule has no
+/// centre point and misses the `2σ⁴` term. Guards the weights, `β` included. Tolerance:
+/// a few ulps of the O(10) results.
+#[test]
+fn unscented_transform_exact_on_quadratic() {
+    let (mu, sigma) = (1.5, 0.7);
+    let prior = Gaussian::from_std(SVector::<f64, 1>::new(mu), SVector::<f64, 1>::new(sigma))
+        .expect("prior");
+    let (s2, u0) = (sigma * sigma, SVector::<f64, 0>::zeros());
+    let mean = mu * mu + s2;
+    let var = 4.0 * mu * mu * s2 + 2.0 * s2 * s2;
+    let q0 = SMatrix::<f64, 1, 1>::zeros();
+    for (rule, expect_var) in [
+        (SigmaPoints::default(), var),
+        (
+            SigmaPoints::Unscented {
+                alpha: 1.0,
+                beta: 0.0,
+                kappa: 2.0,
+            },
+            var,
+        ),
+        (SigmaPoints::Cubature, 4.0 * mu * mu * s2),
+    ] {
+        let p = Ukf::new(rule)
+            .predict(&prior, &Square, &u0, 1.0, &q0)
+            .expect("ut");
+        assert!(
+            (p.mean[0] - mean).abs() < 1e-14 * mean,
+            "{rule:?}: mean {}",
+            p.mean[0]
+        );
+        assert!(
+            (p.cov[(0, 0)] - expect_var).abs() < 1e-14 * var,
+            "{rule:?}: var {}",
+            p.cov[(0, 0)]
+        );
+        let sq = SqrtGaussian::new(prior.mean, prior.cov).expect("sq");
+        let ps = SqrtUkf::new(rule)
+            .predict(&sq, &Square, &u0, 1.0, &q0)
+            .expect("sr ut");
+        assert!((ps.mean[0] - mean).abs() < 1e-14 * mean);
+        assert!((ps.cov()[(0, 0)] - expect_var).abs() < 1e-14 * var);
+    }
 }
