@@ -191,8 +191,10 @@ impl<const N: usize, T: RealField + Copy> UdGaussian<N, T> {
         check_finite_t(innovation.as_slice(), "innovation")?;
         check_finite_t(h.as_slice(), "H")?;
         check_finite_t(r.as_slice(), "R")?;
-        let p = self.cov();
-        let s = h * p * h.transpose() + r;
+        // S = (H U) D (H U)ᵀ + R in O(N² M), without forming P.
+        let hu = h * self.u;
+        let hud = SMatrix::<T, M, N>::from_fn(|i, j| hu[(i, j)] * self.d[j]);
+        let s = hud * hu.transpose() + r;
         let s = (s + s.transpose()) * from_f64::<T>(0.5);
         let chol = Cholesky::new(s).ok_or(FilterError::InnovationNotPositiveDefinite)?;
         let nis = innovation.dot(&chol.solve(innovation));
