@@ -25,6 +25,12 @@
 //! * Observability of an LTI pair `(F, H)`: [`observability()`] (Krylov rank, unobservable
 //!   directions, degree of observability), [`describe`] (a direction as named states).
 //! * Smoothing: [`RtsSmoother`]. Testing aid: [`numeric_jacobian`].
+//! * Other forms (generic over the scalar `T: RealField`, `f64` default): square root
+//!   [`SqrtGaussian`], UD [`UdGaussian`] (Bierman update, Thornton time update),
+//!   information [`Information`] (diffuse priors); sigma-point filters [`Ukf`]
+//!   (unscented or cubature, [`SigmaPoints`]) and [`SqrtUkf`]; the error-state filter
+//!   over a chosen covariance representation [`ErrorStateWith`] / [`CovarianceStore`] /
+//!   [`CovarianceForm`]. All report through the shared [`UpdateReport`] and [`Gate`].
 //!
 //! All steps are pure functions: they borrow the state and return a new one, so an
 //! error ([`FilterError`]) leaves the caller's state untouched. Dimension mismatches are
@@ -38,10 +44,16 @@ mod discretize;
 mod error;
 mod filters;
 mod gaussian;
+mod information;
 mod jacobian;
+mod linalg;
 mod model;
 mod observability;
+mod sigma;
 mod smoother;
+mod sqrt;
+mod store;
+mod ud;
 mod update;
 
 pub use augment::{Augmented, AugmentedNominal};
@@ -51,13 +63,18 @@ pub use discretize::{discretize, series, series_taylor, van_loan, DiscreteModel,
 pub use error::{FilterError, Result};
 pub use filters::{Ekf, ErrorMeasurement, ErrorState, Inject, Kf};
 pub use gaussian::{symmetrize, Gaussian};
+pub use information::Information;
 pub use jacobian::numeric_jacobian;
 pub use model::{
     dense_covariance, LinearContinuous, LinearDiscrete, LinearMeasurement, Linearization,
     MeasurementJacobian, MeasurementModel, ProcessJacobian, ProcessModel,
 };
 pub use observability::{describe, observability, Observability, RANK_TOL};
+pub use sigma::{sigma_points, SigmaErrorMeasurement, SigmaPoints, SigmaWeights, SqrtUkf, Ukf};
 pub use smoother::{rts_smooth, RtsSmoother, RtsStep};
+pub use sqrt::SqrtGaussian;
+pub use store::{CovarianceForm, CovarianceStore, ErrorStateWith, FormState};
+pub use ud::{ud_factor, UdGaussian};
 pub use update::{
     predict_discrete, update_linear, update_scalar_sparse, update_with_gain,
     update_with_innovation, CovarianceUpdate, Gate, UpdateOptions, UpdateOutcome, UpdateReport,
