@@ -37,7 +37,10 @@ pub type Result<T> = core::result::Result<T, FilterError>;
 
 /// `Ok(())` when every element of `values` is finite, else `NonFinite(what)`.
 pub(crate) fn check_finite(values: &[f64], what: &'static str) -> Result<()> {
-    if values.iter().all(|v| v.is_finite()) {
+    // Σ v·0 is exactly 0 when every v is finite and NaN otherwise (∞·0 = NaN), without
+    // overflow and without a branch per value (vectorises).
+    let probe = values.iter().fold(0.0, |acc, v| acc + v * 0.0);
+    if probe == 0.0 {
         Ok(())
     } else {
         Err(FilterError::NonFinite(what))

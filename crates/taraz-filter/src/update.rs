@@ -178,6 +178,23 @@ pub fn update_with_innovation<const N: usize, const M: usize>(
         ph_t.set_column(i, &mul_sparse(&prior.cov, &h.row(i).transpose()));
     }
     let s = symmetrize(&(h * ph_t + r));
+    if options.sequential && options.gate.is_none() {
+        // no gate to decide before the update: the NIS is the sum of the scalar NIS
+        // (νᵀ S⁻¹ ν factorises over the sequential updates), no M×M factorisation
+        let (state, nis) = sequential_update(prior, innovation, h, r, options.form)?;
+        if !nis.is_finite() {
+            return Err(FilterError::NonFinite("NIS"));
+        }
+        return Ok(Updated {
+            state,
+            report: UpdateReport {
+                innovation: *innovation,
+                s,
+                nis,
+                outcome: UpdateOutcome::Applied,
+            },
+        });
+    }
     let chol = Cholesky::new(s).ok_or(FilterError::InnovationNotPositiveDefinite)?;
     let nis = innovation.dot(&chol.solve(innovation));
     if !nis.is_finite() {
@@ -200,7 +217,7 @@ pub fn update_with_innovation<const N: usize, const M: usize>(
         }
     }
     let state = if options.sequential {
-        sequential_update(prior, innovation, h, r, options.form)?
+        sequential_update(prior, innovation, h, r, options.form)?.0
     } else {
         // K = P Hᵀ S⁻¹ = (S⁻¹ H P)ᵀ since P and S are symmetric.
         let k = chol.solve(&ph_t.transpose()).transpose();
@@ -242,7 +259,7 @@ fn sequential_update<const N: usize, const M: usize>(
     h: &SMatrix<f64, M, N>,
     r: &SMatrix<f64, M, M>,
     form: CovarianceUpdate,
-) -> Result<Gaussian<N>> {
+) -> Result<(Gaussian<N>, f64)> {
     for i in 0..M {
         for j in 0..M {
             if i != j && r[(i, j)] != 0.0 {
@@ -252,6 +269,7 @@ fn sequential_update<const N: usize, const M: usize>(
     }
     let mut mean = prior.mean;
     let mut cov = prior.cov;
+    let mut nis = 0.0;
     for i in 0..M {
         let hi = h.row(i).transpose(); // N×1
         let ri = r[(i, i)];
@@ -263,31 +281,39 @@ fn sequential_update<const N: usize, const M: usize>(
         }
         let k = p_h / si;
         mean += k * nu;
-        cov = match form {
-            CovarianceUpdate::Joseph => joseph_rank_one(&cov, &k, &p_h, &hi, ri),
-            CovarianceUpdate::Short => cov - k * p_h.transpose(),
-        };
+        nis += nu * nu / si;
+        match form {
+            CovarianceUpdate::Joseph => joseph_rank_one_in_place(&mut cov, &k, &p_h, &hi, ri),
+            CovarianceUpdate::Short => cov.ger(-1.0, &k, &p_h, 1.0),
+        }
     }
     check_finite(mean.as_slice(), "posterior mean")?;
     check_finite(cov.as_slice(), "posterior covariance")?;
-    Ok(Gaussian { mean, cov })
+    Ok((Gaussian { mean, cov }, nis))
 }
 
-/// Joseph form for a scalar measurement in O(N²):
-/// `(I − k hᵀ) P (I − k hᵀ)ᵀ + r k kᵀ = A − (A h) kᵀ + r k kᵀ` with `A = P − k (P h)ᵀ`.
-fn joseph_rank_one<const N: usize>(
-    cov: &SMatrix<f64, N, N>,
+/// Joseph form for a scalar measurement in O(N²), in place (no N×N temporaries):
+/// `(I − k hᵀ) P (I − k hᵀ)ᵀ + r k kᵀ = A + (r k − A h) kᵀ` with `A = P − k (P h)ᵀ`,
+/// then symmetrised.
+fn joseph_rank_one_in_place<const N: usize>(
+    cov: &mut SMatrix<f64, N, N>,
     k: &SVector<f64, N>,
     p_h: &SVector<f64, N>,
     h: &SVector<f64, N>,
     r: f64,
-) -> SMatrix<f64, N, N> {
-    let mut a = cov - k * p_h.transpose();
-    let a_h = mul_sparse(&a, h);
-    // A − (A h) kᵀ + r k kᵀ = A + (r k − A h) kᵀ: one rank-one term
-    a.ger(1.0, &(k * r - a_h), k, 1.0);
-    symmetrize(&a)
+) {
+    cov.ger(-1.0, k, p_h, 1.0);
+    let a_h = mul_sparse(cov, h);
+    cov.ger(1.0, &(k * r - a_h), k, 1.0);
+    for j in 0..N {
+        for i in 0..j {
+            let v = 0.5 * (cov[(i, j)] + cov[(j, i)]);
+            cov[(i, j)] = v;
+            cov[(j, i)] = v;
+        }
+    }
 }
+
 
 /// `P h` skipping the zero entries of `h` (measurement rows are usually sparse: a
 /// zero-velocity row has 1 non-zero of 15); exact, since the inputs are checked finite.

@@ -143,7 +143,12 @@ fn forms_agree_when_well_conditioned() {
                 epsilon = 1e-13,
                 max_relative = 1e-12
             );
-            assert_eq!(k.report, j.report);
+            // same innovation and S; the sequential NIS is the sum of the scalar NIS,
+            // equal to νᵀ S⁻¹ ν up to rounding
+            assert_eq!(k.report.innovation, j.report.innovation);
+            assert_eq!(k.report.s, j.report.s);
+            assert_eq!(k.report.outcome, j.report.outcome);
+            assert_relative_eq!(k.report.nis, j.report.nis, max_relative = 1e-12);
         }
         // Information-form identity: (P⁺)⁻¹ = P⁻¹ + Hᵀ R⁻¹ H.
         let info = s.cov.try_inverse().unwrap() + h.transpose() * r.try_inverse().unwrap() * h;
