@@ -804,6 +804,31 @@ fn monte_carlo_json_has_the_attitude_nees() {
     }
 }
 
+/// A consumer-grade IMU with 1000 ppm accelerometer scale errors, 1 mrad misalignments and
+/// 10 mg biases (the calibration tests' IMU).
+fn consumer_spec() -> taraz_imu::ImuErrorSpec {
+    use nalgebra::{Matrix3, Vector3};
+    use taraz_imu::units::{accel_density_ug_sqrt_hz, gyro_density_deg_s_sqrt_hz, DEG, MILLI_G};
+    use taraz_imu::{ImuErrorSpec, SensorErrors};
+    let mut accel = SensorErrors::white_only(accel_density_ug_sqrt_hz(70.0));
+    accel.scale_factor = Vector3::new(1000e-6, -1000e-6, 1000e-6);
+    accel.misalignment = Matrix3::new(0.0, 1e-3, -1e-3, 0.0, 0.0, 1e-3, 0.0, 0.0, 0.0);
+    accel.bias = Vector3::new(10.0, -10.0, 10.0) * MILLI_G;
+    let mut gyro = SensorErrors::white_only(gyro_density_deg_s_sqrt_hz(0.0028));
+    gyro.bias = Vector3::new(0.5, -0.5, 0.5) * DEG;
+    ImuErrorSpec {
+        name: "cli test".into(),
+        gyro,
+        accel,
+    }
+}
+
+fn write_log(path: &Path, log: &taraz_imu::ImuLog) {
+    let mut buf = Vec::new();
+    taraz_imu::io::write_csv(&mut buf, log, taraz_imu::DataForm::Rate).unwrap();
+    fs::write(path, buf).unwrap();
+}
+
 /// `taraz calibrate` on a simulated 24-pose log (1000 ppm scale errors, 10 mg biases):
 /// the JSON holds the documented keys, the |f| − g residual drops by more than 10× (the
 /// accuracy itself is taraz-calib's tests); a single-pose log is a usage error.
@@ -812,7 +837,7 @@ fn calibrate_a_pose_log() {
     use nalgebra::{Matrix3, Vector3};
     use taraz_imu::sim::{PoseScenario, PoseSchedule};
     use taraz_imu::units::{accel_density_ug_sqrt_hz, gyro_density_deg_s_sqrt_hz, DEG, MILLI_G};
-    use taraz_imu::{DataForm, ImuErrorSpec, SensorErrors};
+    use taraz_imu::{ImuErrorSpec, SensorErrors};
     let mut accel = SensorErrors::white_only(accel_density_ug_sqrt_hz(70.0));
     accel.scale_factor = Vector3::new(1000e-6, -1000e-6, 1000e-6);
     accel.misalignment = Matrix3::new(0.0, 1e-3, -1e-3, 0.0, 0.0, 1e-3, 0.0, 0.0, 0.0);
@@ -831,9 +856,7 @@ fn calibrate_a_pose_log() {
         .unwrap();
     let dir = TempDir::new().unwrap();
     let log = dir.path().join("poses.csv");
-    let mut buf = Vec::new();
-    taraz_imu::io::write_csv(&mut buf, &run.log, DataForm::Rate).unwrap();
-    fs::write(&log, buf).unwrap();
+    write_log(&log, &run.log);
     let out = taraz()
         .arg("calibrate")
         .arg(&log)
@@ -873,4 +896,76 @@ fn calibrate_a_pose_log() {
         String::from_utf8_lossy(&out.stderr)
     );
     assert!(out.stdout.is_empty());
+}
+
+/// `align --calibration FILE` applies a `taraz calibrate` result on read: on a static log
+/// of the same IMU, level (accelerometer z reads (1 + 1000 ppm)(−g) + 10 mg: an apparent
+/// bias of 10 mg − 1 mg = 9 mg) the vertical accelerometer "bias" drops to the calibration's
+/// own error
+/// (σ ≈ 0.02 mg from the fit, plus the aligner's σ): below 0.5 mg.
+#[test]
+fn align_with_a_calibration_file() {
+    use taraz_imu::sim::{PoseScenario, PoseSchedule, Scenario};
+    use taraz_sins::Attitude;
+    let dir = TempDir::new().unwrap();
+    let pos = taraz_earth::Geodetic::from_degrees(45.0, 10.0, 100.0);
+    let schedule = PoseSchedule::random(36, 3.0, 1.5, 5).with_initial_static(10.0);
+    let run = PoseScenario::new(pos, schedule, 100.0, consumer_spec(), 5)
+        .run()
+        .unwrap();
+    let poses = dir.path().join("poses.csv");
+    write_log(&poses, &run.log);
+    let cal = dir.path().join("cal.json");
+    taraz()
+        .arg("calibrate")
+        .arg(&poses)
+        .args(["--lat", "45", "--height", "100", "--json"])
+        .arg(&cal)
+        .assert()
+        .success();
+    let level = Scenario::new(pos, Attitude::identity(), 60.0, 100.0, consumer_spec(), 6)
+        .run()
+        .unwrap();
+    let log = dir.path().join("static.csv");
+    write_log(&log, &level);
+    let site = [
+        "--lat", "45", "--lon", "10", "--height", "100", "--json", "-",
+    ];
+    let z_bias = |extra: &[&str]| -> f64 {
+        let out = taraz()
+            .arg("align")
+            .arg(&log)
+            .args(site)
+            .args(extra)
+            .output()
+            .unwrap();
+        assert!(
+            out.status.success(),
+            "{}",
+            String::from_utf8_lossy(&out.stderr)
+        );
+        let j: Value = serde_json::from_slice(&out.stdout).unwrap();
+        j["accel_bias_ug"][2].as_f64().unwrap()
+    };
+    let raw = z_bias(&[]);
+    let cal_arg = cal.to_str().unwrap();
+    let calibrated = z_bias(&["--calibration", cal_arg]);
+    assert!(
+        (raw - 9_000.0).abs() < 500.0,
+        "uncalibrated z bias {raw} µg"
+    );
+    assert!(
+        calibrated.abs() < 500.0,
+        "calibrated z bias {calibrated} µg"
+    );
+    // a missing calibration file is a usage error naming the flag
+    let out = taraz()
+        .arg("align")
+        .arg(&log)
+        .args(site)
+        .args(["--calibration", "/nonexistent/cal.json"])
+        .output()
+        .unwrap();
+    assert_eq!(out.status.code(), Some(2));
+    assert!(String::from_utf8_lossy(&out.stderr).contains("--calibration"));
 }

@@ -50,6 +50,10 @@ pub struct LogArgs {
     /// Accept time gaps larger than 1.5 × the nominal interval.
     #[arg(long)]
     pub allow_gaps: bool,
+    /// Apply a calibration file written by `taraz calibrate --json FILE` to every sample
+    /// on read (scale factors, misalignments, biases).
+    #[arg(long, value_name = "FILE")]
+    pub calibration: Option<std::path::PathBuf>,
 }
 
 impl LogArgs {
@@ -112,6 +116,14 @@ impl LogArgs {
                 log.len()
             )));
         }
-        Ok(log)
+        match &self.calibration {
+            Some(path) => {
+                let cal = taraz_calib::Calibration::read(path).map_err(|e| {
+                    CliError::usage(format!("--calibration {}: {e}", path.display()))
+                })?;
+                Ok(taraz_calib::apply_log(&cal, &log))
+            }
+            None => Ok(log),
+        }
     }
 }

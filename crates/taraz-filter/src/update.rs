@@ -314,7 +314,6 @@ fn joseph_rank_one_in_place<const N: usize>(
     }
 }
 
-
 /// `P h` skipping the zero entries of `h` (measurement rows are usually sparse: a
 /// zero-velocity row has 1 non-zero of 15); exact, since the inputs are checked finite.
 fn mul_sparse<const N: usize>(p: &SMatrix<f64, N, N>, h: &SVector<f64, N>) -> SVector<f64, N> {
