@@ -294,33 +294,50 @@ impl Aligner for CoarseAligner {
 
     fn finish(&mut self) -> Result<AlignResult, AlignError> {
         let sol = self.solution()?;
-        let s = self.attitude_sigma();
-        let prior = self.cfg.bias_prior_sigma();
-        let bias_cov = Matrix6::from_diagonal(&prior.map(|v| v * v));
-        Ok(AlignResult {
-            method: Method::Coarse,
-            mode: Mode::UnknownAttitude.name(),
-            attitude: AttitudeEstimate::new(
-                sol.c_b_n,
-                Matrix3::from_diagonal(&s.component_mul(&s)),
-            )?,
-            accel_bias: Vector3::zeros(),
-            gyro_bias: Vector3::zeros(),
-            bias_cov,
-            // posterior = prior: every component flagged unobservable
-            observability: observability_flags(&bias_cov, &prior, 0.0),
-            history: None,
-            diagnostics: Diagnostics {
-                updates: 0,
-                nis_mean: 0.0,
-                nis_dof: 0,
-                samples: self.checker.index,
-                duration: self.checker.duration(),
-                input_static: None,
-                span_start: 0.0,
-            },
-        })
+        analytic_result(
+            Method::Coarse,
+            &self.cfg,
+            sol.c_b_n,
+            &self.attitude_sigma(),
+            &self.checker,
+        )
     }
+}
+
+/// The result of an analytic (attitude-only) aligner: C_b^n with the diagonal covariance
+/// `sigma²`, biases not estimated (zero, covariance = prior, all flagged unobservable).
+pub(crate) fn analytic_result(
+    method: Method,
+    cfg: &AlignConfig,
+    c_b_n: Matrix3<f64>,
+    sigma: &Vector3<f64>,
+    checker: &Checker,
+) -> Result<AlignResult, AlignError> {
+    let prior = cfg.bias_prior_sigma();
+    let bias_cov = Matrix6::from_diagonal(&prior.map(|v| v * v));
+    Ok(AlignResult {
+        method,
+        mode: Mode::UnknownAttitude.name(),
+        attitude: AttitudeEstimate::new(
+            c_b_n,
+            Matrix3::from_diagonal(&sigma.component_mul(sigma)),
+        )?,
+        accel_bias: Vector3::zeros(),
+        gyro_bias: Vector3::zeros(),
+        bias_cov,
+        // posterior = prior: every component flagged unobservable
+        observability: observability_flags(&bias_cov, &prior, 0.0),
+        history: None,
+        diagnostics: Diagnostics {
+            updates: 0,
+            nis_mean: 0.0,
+            nis_dof: 0,
+            samples: checker.index,
+            duration: checker.duration(),
+            input_static: None,
+            span_start: 0.0,
+        },
+    })
 }
 
 #[cfg(test)]

@@ -37,16 +37,16 @@
 //! noise and bias prior, heading from the gyro-bias prior and the white-noise floor
 //! `√(ARW²/T + (4 VRW/(g T^1.5))²)/(Ω cos L)`.
 
-use nalgebra::{DMatrix, DVector, Matrix3, Matrix6, UnitQuaternion, Vector3};
+use nalgebra::{DMatrix, DVector, Matrix3, UnitQuaternion, Vector3};
 use taraz_imu::ImuSample;
 use taraz_sins::skew;
 
 use crate::aligner::{Aligner, Method, Start};
 use crate::check::Checker;
-use crate::coarse::{analytic_attitude_sigma, start_noise_cov};
-use crate::config::{AlignConfig, Mode};
+use crate::coarse::{analytic_attitude_sigma, analytic_result, start_noise_cov};
+use crate::config::AlignConfig;
 use crate::error::AlignError;
-use crate::result::{observability_flags, AlignResult, AttitudeEstimate, Diagnostics};
+use crate::result::AlignResult;
 use crate::rot::nearest_rotation;
 
 /// How `C_b0^n0` is solved from the vector pairs (see the module docs).
@@ -262,26 +262,6 @@ impl Aligner for InertialAligner {
     fn finish(&mut self) -> Result<AlignResult, AlignError> {
         let c = self.solution()?;
         let s = analytic_attitude_sigma(&self.cfg, self.checker.duration());
-        let prior = self.cfg.bias_prior_sigma();
-        let bias_cov = Matrix6::from_diagonal(&prior.map(|v| v * v));
-        Ok(AlignResult {
-            method: Method::InertialCoarse,
-            mode: Mode::UnknownAttitude.name(),
-            attitude: AttitudeEstimate::new(c, Matrix3::from_diagonal(&s.component_mul(&s)))?,
-            accel_bias: Vector3::zeros(),
-            gyro_bias: Vector3::zeros(),
-            bias_cov,
-            observability: observability_flags(&bias_cov, &prior, 0.0),
-            history: None,
-            diagnostics: Diagnostics {
-                updates: 0,
-                nis_mean: 0.0,
-                nis_dof: 0,
-                samples: self.checker.index,
-                duration: self.checker.duration(),
-                input_static: None,
-                span_start: 0.0,
-            },
-        })
+        analytic_result(Method::InertialCoarse, &self.cfg, c, &s, &self.checker)
     }
 }
