@@ -336,6 +336,7 @@ pub(crate) fn analytic_result(
             duration: checker.duration(),
             input_static: None,
             span_start: 0.0,
+            consistency: Default::default(),
         },
     })
 }

@@ -27,6 +27,48 @@ use crate::error::AlignError;
 use crate::result::{observability_flags, AlignResult, AttitudeEstimate, Diagnostics, HistoryRow};
 use crate::rot::euler_from_dcm;
 
+/// Innovation bookkeeping of one run: the NIS sum and the lag-1 products of the
+/// normalised innovations `ν_i/√S_ii`, component by component across updates.
+#[derive(Debug, Clone, Default)]
+pub struct Monitor {
+    /// NIS of the current update (sum over its measurements).
+    pub nis: f64,
+    current: Vec<f64>,
+    previous: Vec<f64>,
+    lag1: f64,
+    power: f64,
+    pairs: usize,
+}
+
+impl Monitor {
+    /// Records one measurement's report.
+    pub fn record<const M: usize>(&mut self, report: &taraz_filter::UpdateReport<M>) {
+        self.nis += report.nis;
+        for i in 0..M {
+            let s = report.s[(i, i)];
+            self.current.push(if s > 0.0 {
+                report.innovation[i] / s.sqrt()
+            } else {
+                0.0
+            });
+        }
+    }
+
+    /// Closes an update: pairs its normalised innovations with the previous update's.
+    fn end_update(&mut self) -> f64 {
+        if self.previous.len() == self.current.len() {
+            for (a, b) in self.current.iter().zip(&self.previous) {
+                self.lag1 += a * b;
+                self.power += a * a;
+                self.pairs += 1;
+            }
+        }
+        std::mem::swap(&mut self.previous, &mut self.current);
+        self.current.clear();
+        std::mem::take(&mut self.nis)
+    }
+}
+
 /// Error of a `taraz_filter` step, as an alignment error.
 pub(crate) fn filter_err(e: taraz_filter::FilterError) -> AlignError {
     AlignError::Degenerate(format!("Kalman step: {e}"))
@@ -59,12 +101,14 @@ pub trait FineModel<const N: usize, const U: usize> {
         gyro: &Vector3<f64>,
         accel: &Vector3<f64>,
     ) -> Result<(), AlignError>;
-    /// Apply the measurements; returns the posterior and the summed NIS.
+    /// Apply the measurements (each recorded in `monitor`, e.g. through [`measure`]);
+    /// returns the posterior.
     fn update(
         &self,
         state: ErrorState<Self::Nominal, N>,
         options: &UpdateOptions,
-    ) -> Result<(ErrorState<Self::Nominal, N>, f64), AlignError>;
+        monitor: &mut Monitor,
+    ) -> Result<ErrorState<Self::Nominal, N>, AlignError>;
     /// Degrees of freedom of one update's NIS (measurement components).
     fn nis_dof(&self) -> usize;
     /// Bias estimate `[b_a; b_g]` (body, SI) and its covariance.
@@ -96,6 +140,7 @@ pub struct FineAligner<M: FineModel<N, U>, const N: usize, const U: usize> {
     checker: Checker,
     nis_sum: f64,
     updates: usize,
+    monitor: Monitor,
     history: Option<Vec<HistoryRow>>,
 }
 
@@ -130,6 +175,7 @@ where
             checker: Checker::default(),
             nis_sum: 0.0,
             updates: 0,
+            monitor: Monitor::default(),
             history: cfg.record_history.then(Vec::new),
         })
     }
@@ -184,9 +230,11 @@ where
     }
 
     fn update(&mut self) -> Result<(), AlignError> {
-        let (posterior, nis) = self.model.update(self.state.clone(), &self.options)?;
+        let posterior = self
+            .model
+            .update(self.state.clone(), &self.options, &mut self.monitor)?;
         self.state = posterior.inject();
-        self.nis_sum += nis;
+        self.nis_sum += self.monitor.end_update();
         self.updates += 1;
         if self.history.is_some() {
             let (bias, bias_cov) = self.model.bias(&self.state);
@@ -203,6 +251,20 @@ where
             }
         }
         Ok(())
+    }
+}
+
+impl<M: FineModel<N, U>, const N: usize, const U: usize> FineAligner<M, N, U> {
+    fn consistency(&self) -> crate::result::Consistency {
+        let k = self.updates.max(1) as f64;
+        let dof = (self.model.nis_dof() as f64 * k).max(1.0);
+        let q = |p: f64| taraz_filter::chi2_quantile(p, dof).map_or(f64::NAN, |x| x / k);
+        let m = &self.monitor;
+        crate::result::Consistency {
+            nis_band: (q(0.0005), q(0.9995)),
+            whiteness_lag1: if m.power > 0.0 { m.lag1 / m.power } else { 0.0 },
+            innovation_pairs: m.pairs,
+        }
     }
 }
 
@@ -261,24 +323,25 @@ where
                 duration: self.checker.duration(),
                 input_static: None,
                 span_start: 0.0,
+                consistency: self.consistency(),
             },
         })
     }
 }
 
-/// One measurement update through `ErrorState::update_with`, adding its NIS to `nis`.
-pub(crate) fn measure<T, Z, const N: usize, const M: usize>(
+/// One measurement update through `ErrorState::update_with`, recorded in `monitor`.
+pub fn measure<T, Z, const N: usize, const M: usize>(
     state: ErrorState<T, N>,
     model: &Z,
     options: &UpdateOptions,
-    nis: &mut f64,
+    monitor: &mut Monitor,
 ) -> Result<ErrorState<T, N>, AlignError>
 where
     T: Inject<N> + Clone,
     Z: taraz_filter::ErrorMeasurement<T, N, M>,
 {
     let (state, report) = state.update_with(model, options).map_err(filter_err)?;
-    *nis += report.nis;
+    monitor.record(&report);
     Ok(state)
 }
 

@@ -52,7 +52,10 @@ pub use driver::{FineAligner, FineModel};
 pub use error::AlignError;
 pub use inertial::{InertialAligner, InertialSolver};
 pub use proposed::ProposedAligner;
-pub use result::{AlignResult, AttitudeEstimate, Diagnostics, HistoryRow, Observability};
+pub use result::{
+    AlignResult, AlignWarning, AttitudeEstimate, Consistency, Diagnostics, HistoryRow,
+    Observability,
+};
 pub use traditional::TraditionalAligner;
 
 use std::borrow::Borrow;

@@ -26,7 +26,7 @@ use taraz_sins::{
 use crate::aligner::{Method, Start};
 use crate::coarse::bias_attitude_jacobian;
 use crate::config::{AlignConfig, BiasCovModel, Mode};
-use crate::driver::{block3, cap_at_pi, measure, FineAligner, FineModel};
+use crate::driver::{block3, cap_at_pi, measure, FineAligner, FineModel, Monitor};
 use crate::error::AlignError;
 use crate::traditional::{attitude_of, rest_point};
 
@@ -332,13 +332,13 @@ impl FineModel<9, 6> for ProposedModel {
         &self,
         state: ErrorState<ProposedNominal, 9>,
         options: &UpdateOptions,
-    ) -> Result<(ErrorState<ProposedNominal, 9>, f64), AlignError> {
-        let mut nis = 0.0;
-        let mut state = measure(state, &self.velocity, options, &mut nis)?;
+        monitor: &mut Monitor,
+    ) -> Result<ErrorState<ProposedNominal, 9>, AlignError> {
+        let mut state = measure(state, &self.velocity, options, monitor)?;
         if let Some(reference) = &self.reference {
-            state = measure(state, reference, options, &mut nis)?;
+            state = measure(state, reference, options, monitor)?;
         }
-        Ok((state, nis))
+        Ok(state)
     }
 
     fn nis_dof(&self) -> usize {

@@ -104,6 +104,35 @@ pub struct HistoryRow {
     pub bias_sigma: Vector6<f64>,
 }
 
+/// The consistency monitor: how the filter's innovations compare with its own claims.
+#[derive(Debug, Clone, Copy, PartialEq, Default)]
+pub struct Consistency {
+    /// 99.9 % two-sided band of the mean NIS over the updates:
+    /// `χ²(dof·K)/K` quantiles 0.0005 and 0.9995.
+    pub nis_band: (f64, f64),
+    /// Lag-1 autocorrelation of the normalised innovations (each component `ν/√S`
+    /// against its value at the previous update); white innovations give ≈ N(0, 1/n).
+    pub whiteness_lag1: f64,
+    /// Number of innovation pairs `n` behind [`Self::whiteness_lag1`].
+    pub innovation_pairs: usize,
+}
+
+impl Consistency {
+    /// `|ρ₁|` bound for white innovations: 4/√n (≈ 6e-5 false alarm).
+    pub fn whiteness_bound(&self) -> f64 {
+        4.0 / (self.innovation_pairs.max(1) as f64).sqrt()
+    }
+}
+
+/// A warning that the model does not fit the data: a stable code and a sentence.
+#[derive(Debug, Clone, PartialEq)]
+pub struct AlignWarning {
+    /// Stable identifier, e.g. `nis-high`.
+    pub code: &'static str,
+    /// What was seen and what to do.
+    pub message: String,
+}
+
 /// Filter diagnostics.
 #[derive(Debug, Clone, Copy, PartialEq, Default)]
 pub struct Diagnostics {
@@ -122,6 +151,9 @@ pub struct Diagnostics {
     pub input_static: Option<bool>,
     /// Start of the span used (s, relative to the first sample of the given input).
     pub span_start: f64,
+    /// The consistency monitor (default for analytic aligners, which have no
+    /// innovations).
+    pub consistency: Consistency,
 }
 
 /// Output of an aligner.
@@ -148,6 +180,47 @@ pub struct AlignResult {
 }
 
 impl AlignResult {
+    /// Misfit warnings from the consistency monitor: a mean NIS above its 99.9 % band and
+    /// above twice its degrees of freedom (the filter's noise model is far too
+    /// optimistic for these data: re-run with the noise from the data, or treat the
+    /// estimates as unreliable), innovations that are not white (|ρ₁| above 4/√n: an
+    /// unmodelled disturbance, e.g. motion or a wrong sample rate). Empty when the filter
+    /// fits (the lower side of the NIS band is not a misfit: pseudo-measurements such as an
+    /// exact position or reference are legitimately below it).
+    pub fn warnings(&self) -> Vec<AlignWarning> {
+        let d = &self.diagnostics;
+        let c = &d.consistency;
+        let mut out = Vec::new();
+        if d.updates == 0 {
+            return out;
+        }
+        if d.nis_mean > c.nis_band.1 && d.nis_mean > 2.0 * d.nis_dof as f64 {
+            out.push(AlignWarning {
+                code: "nis-high",
+                message: format!(
+                    "mean NIS {:.1} over {} updates is far above its band [{:.2}, {:.2}] \
+                     ({} dof): the filter's noise model does not fit the data; re-run with the \
+                     noise from the data or treat the estimates as unreliable",
+                    d.nis_mean, d.updates, c.nis_band.0, c.nis_band.1, d.nis_dof
+                ),
+            });
+        }
+        if c.innovation_pairs > 0 && c.whiteness_lag1.abs() > c.whiteness_bound() {
+            out.push(AlignWarning {
+                code: "innovations-not-white",
+                message: format!(
+                    "lag-1 autocorrelation of the innovations {:.3} exceeds {:.3} \
+                     (white: |ρ| < 4/√{}): an unmodelled disturbance (motion, vibration) or a \
+                     wrong noise model",
+                    c.whiteness_lag1,
+                    c.whiteness_bound(),
+                    c.innovation_pairs
+                ),
+            });
+        }
+        out
+    }
+
     /// 1σ of [b_a; b_g].
     pub fn bias_sigma(&self) -> Vector6<f64> {
         self.bias_cov.diagonal().map(|v| v.max(0.0).sqrt())

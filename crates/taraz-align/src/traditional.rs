@@ -32,7 +32,7 @@ use taraz_sins::{
 use crate::aligner::{Method, Start};
 use crate::coarse::bias_attitude_jacobian;
 use crate::config::{AlignConfig, Mode};
-use crate::driver::{block3, cap_at_pi, measure, FineAligner, FineModel};
+use crate::driver::{block3, cap_at_pi, measure, FineAligner, FineModel, Monitor};
 use crate::error::AlignError;
 
 /// 15-state model plus 3 constant reference-error states.
@@ -223,14 +223,14 @@ impl FineModel<18, 0> for TraditionalModel {
         &self,
         state: ErrorState<TraditionalNominal, 18>,
         options: &UpdateOptions,
-    ) -> Result<(ErrorState<TraditionalNominal, 18>, f64), AlignError> {
-        let mut nis = 0.0;
-        let mut state = measure(state, &self.position, options, &mut nis)?;
-        state = measure(state, &self.velocity, options, &mut nis)?;
+        monitor: &mut Monitor,
+    ) -> Result<ErrorState<TraditionalNominal, 18>, AlignError> {
+        let mut state = measure(state, &self.position, options, monitor)?;
+        state = measure(state, &self.velocity, options, monitor)?;
         if let Some(reference) = &self.reference {
-            state = measure(state, reference, options, &mut nis)?;
+            state = measure(state, reference, options, monitor)?;
         }
-        Ok((state, nis))
+        Ok(state)
     }
 
     fn nis_dof(&self) -> usize {

@@ -139,3 +139,46 @@ fn heading_sigma_respects_the_white_noise_floor() {
         }
     }
 }
+
+/// The consistency monitor: a run whose noise model fits has no warnings and its mean NIS
+/// inside (or, with the exact pseudo-measurements, below) its band; the same data with the
+/// filter told a 10× smaller white noise warn `nis-high`.
+#[test]
+fn monitor_flags_a_misfit() {
+    use taraz_align::{align, Method};
+    let s = short(
+        60.0,
+        ScenarioMode::KnownAttitude {
+            sigma: 1e-5,
+            offset: nalgebra::Vector3::zeros(),
+        },
+    );
+    let cfg = s.config(7);
+    for m in [Method::Traditional, Method::Proposed] {
+        let r = align(s.stream(7).unwrap(), &cfg, m).unwrap();
+        assert!(r.warnings().is_empty(), "{m:?}: {:?}", r.warnings());
+        let c = r.diagnostics.consistency;
+        assert!(
+            c.innovation_pairs > 100,
+            "{m:?}: {} pairs",
+            c.innovation_pairs
+        );
+        assert!(
+            c.whiteness_lag1.abs() < c.whiteness_bound(),
+            "{m:?}: ρ₁ {}",
+            c.whiteness_lag1
+        );
+        let mut tight = cfg.clone();
+        tight.noise = taraz_align::config::white_noise(
+            cfg.noise.gyro_arw().max() / 10.0,
+            cfg.noise.accel_vrw().max() / 10.0,
+        )
+        .unwrap();
+        let r = align(s.stream(7).unwrap(), &tight, m).unwrap();
+        let w = r.warnings();
+        assert!(w.iter().any(|w| w.code == "nis-high"), "{m:?}: {w:?}");
+    }
+    // (a swaying log forced through the static aligner is *not* a misfit when the sensor
+    // sits at the rotation centre: velocity stays zero and the mechanisation follows the
+    // rotation — the detector, not the monitor, is what refuses it)
+}
