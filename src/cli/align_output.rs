@@ -216,9 +216,18 @@ pub fn print_report(ctx: &Context, outcomes: &[Outcome]) {
         }
         if let Some(d) = &r.diagnostics {
             println!(
-                "  filter: {} updates, mean NIS {:.3} (dof {})",
-                d.updates, d.nis_mean, d.nis_dof
+                "  filter: {} updates, mean NIS {:.3} (dof {}; 99.9 % band [{:.2}, {:.2}]), innovation lag-1 autocorrelation {:.3} (white: |ρ| < {:.3})",
+                d.updates,
+                d.nis_mean,
+                d.nis_dof,
+                d.consistency.nis_band.0,
+                d.consistency.nis_band.1,
+                d.consistency.whiteness_lag1,
+                d.consistency.whiteness_bound()
             );
+        }
+        for w in &r.warnings {
+            println!("  warning [{}]: {}", w.code, w.message);
         }
         if let Some(t) = &ctx.truth {
             let e = errors_against(r, t);
@@ -282,9 +291,20 @@ fn method_json(r: &MethodReport, truth: Option<&Truth>) -> Value {
         "observability": Value::Object(obs),
     });
     if let Some(d) = &r.diagnostics {
-        out["filter"] =
-            json!({ "updates": d.updates, "nis_mean": d.nis_mean, "nis_dof": d.nis_dof });
+        let c = &d.consistency;
+        out["filter"] = json!({
+            "updates": d.updates, "nis_mean": d.nis_mean, "nis_dof": d.nis_dof,
+            "nis_band": [c.nis_band.0, c.nis_band.1],
+            "innovation_lag1": c.whiteness_lag1,
+            "innovation_lag1_bound": c.whiteness_bound(),
+        });
     }
+    out["warnings"] = Value::Array(
+        r.warnings
+            .iter()
+            .map(|w| json!({ "code": w.code, "message": w.message }))
+            .collect(),
+    );
     if let Some(t) = truth {
         let e = errors_against(r, t);
         out["error_against_truth"] = json!({

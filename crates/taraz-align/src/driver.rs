@@ -348,9 +348,18 @@ where
 /// Caps the σ of state `i` at π (a heading σ beyond π means "unknown") by scaling its row
 /// and column, so the matrix stays a covariance (PSD, correlations kept).
 pub(crate) fn cap_at_pi<const N: usize>(p: &mut nalgebra::SMatrix<f64, N, N>, i: usize) {
+    cap_sigma(p, i, std::f64::consts::PI);
+}
+
+/// Caps the σ of state `i` at `limit` by scaling its row and column (PSD kept).
+pub(crate) fn cap_sigma<const N: usize>(
+    p: &mut nalgebra::SMatrix<f64, N, N>,
+    i: usize,
+    limit: f64,
+) {
     let sd = p[(i, i)].max(0.0).sqrt();
-    if sd > std::f64::consts::PI {
-        let k = std::f64::consts::PI / sd;
+    if sd > limit {
+        let k = limit / sd;
         for j in 0..N {
             p[(i, j)] *= k;
             p[(j, i)] *= k;

@@ -23,7 +23,7 @@ use taraz_sins::{euler_error_jacobian, Attitude};
 
 use crate::aligner::Method;
 use crate::config::{AlignConfig, Mode};
-use crate::result::{AlignResult, Diagnostics, HistoryRow, Observability};
+use crate::result::{AlignResult, AlignWarning, Diagnostics, HistoryRow, Observability};
 
 /// Heading Euler σ above which the heading is reported unobservable (10°), rad.
 pub const HEADING_SIGMA_LIMIT: f64 = 10.0 * DEG;
@@ -125,12 +125,19 @@ pub enum Reason {
     },
     /// The method does not estimate it (coarse alignment).
     NotEstimated,
+    /// The filter does not fit the data (consistency monitor): no component is called
+    /// observable.
+    Unreliable,
 }
 
 impl fmt::Display for Reason {
     fn fmt(&self, f: &mut fmt::Formatter<'_>) -> fmt::Result {
         match *self {
             Reason::GivenAttitude => write!(f, "given by the reference attitude"),
+            Reason::Unreliable => write!(
+                f,
+                "unreliable — the filter does not fit the data (see the warnings); re-run with the noise from the data"
+            ),
             Reason::Levelling { known: true } => {
                 write!(f, "observable (levelling by the accelerometers)")
             }
@@ -357,6 +364,8 @@ pub struct MethodReport {
     pub diagnostics: Option<Diagnostics>,
     /// Time history, if recorded.
     pub history: Option<Vec<HistoryRow>>,
+    /// Misfit warnings of the consistency monitor ([`AlignResult::warnings`]).
+    pub warnings: Vec<AlignWarning>,
 }
 
 impl MethodReport {
@@ -390,7 +399,9 @@ impl MethodReport {
                 });
             }
         }
-        Self {
+        let warnings = r.warnings();
+        let misfit = warnings.iter().any(|w| w.code == "nis-high");
+        let mut out = Self {
             method: r.method,
             known_attitude: known,
             euler,
@@ -402,7 +413,18 @@ impl MethodReport {
             verdicts,
             diagnostics: filtered.then_some(r.diagnostics),
             history: r.history.clone(),
+            warnings,
+        };
+        if misfit {
+            // a filter far outside its NIS band calls nothing observable
+            for v in out.verdicts.iter_mut().filter(|v| v.observable) {
+                v.observable = false;
+                v.reason = Reason::Unreliable;
+            }
+            out.accel_bias = [None; 3];
+            out.gyro_bias = [None; 3];
         }
+        out
     }
 
     /// Whether the heading is observable (the third verdict).

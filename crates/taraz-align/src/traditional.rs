@@ -32,7 +32,7 @@ use taraz_sins::{
 use crate::aligner::{Method, Start};
 use crate::coarse::bias_attitude_jacobian;
 use crate::config::{AlignConfig, Mode};
-use crate::driver::{block3, cap_at_pi, measure, FineAligner, FineModel, Monitor};
+use crate::driver::{block3, cap_sigma, measure, FineAligner, FineModel, Monitor};
 use crate::error::AlignError;
 
 /// 15-state model plus 3 constant reference-error states.
@@ -58,6 +58,10 @@ pub struct TraditionalModel {
 /// Factor on the start's white-noise σ in the traditional aligner's prior (see
 /// [`TraditionalAligner::from_start`]).
 pub const START_NOISE_INFLATION: f64 = 10.0;
+
+/// Largest heading σ of the traditional aligner's prior, rad (see
+/// [`TraditionalAligner::from_start`]).
+pub const HEADING_PRIOR_LIMIT: f64 = 1.0;
 
 pub(crate) fn mech_err(e: taraz_sins::MechanisationError) -> AlignError {
     AlignError::Degenerate(format!("mechanisation: {e}"))
@@ -152,7 +156,10 @@ impl TraditionalAligner {
                 p.fixed_view_mut::<3, 3>(6, 6).copy_from(&pee);
                 p.fixed_view_mut::<3, 6>(6, 9).copy_from(&peb);
                 p.fixed_view_mut::<6, 3>(9, 6).copy_from(&peb.transpose());
-                cap_at_pi(&mut p, 8);
+                // a linearised heading error beyond ~1 rad is meaningless (the EKF would
+                // corrupt the level through the Earth-rate coupling: roll 11° on a MEMS
+                // log with a heading σ of π); such a heading is reported unobservable
+                cap_sigma(&mut p, 8, HEADING_PRIOR_LIMIT);
                 None
             }
         };
