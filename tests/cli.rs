@@ -969,3 +969,51 @@ fn align_with_a_calibration_file() {
     assert_eq!(out.status.code(), Some(2));
     assert!(String::from_utf8_lossy(&out.stderr).contains("--calibration"));
 }
+
+/// Runs `taraz ARGS` with stdout a pipe whose read end is closed before the first write;
+/// returns the exit status and stderr.
+#[cfg(unix)]
+fn run_with_closed_stdout(args: &[&std::ffi::OsStr]) -> (std::process::ExitStatus, String) {
+    use std::io::Read;
+    use std::process::Stdio;
+    let mut child = std::process::Command::new(env!("CARGO_BIN_EXE_taraz"))
+        .args(args)
+        .stdout(Stdio::piped())
+        .stderr(Stdio::piped())
+        .spawn()
+        .unwrap();
+    drop(child.stdout.take());
+    let mut err = String::new();
+    child
+        .stderr
+        .take()
+        .unwrap()
+        .read_to_string(&mut err)
+        .unwrap();
+    (child.wait().unwrap(), err)
+}
+
+#[cfg(unix)]
+#[test]
+fn a_closed_stdout_ends_quietly_by_sigpipe_not_a_panic() {
+    use std::os::unix::process::ExitStatusExt;
+    let dir = TempDir::new().unwrap();
+    let (log, _) = simulate(dir.path(), &[], "pipe.csv");
+    let os = |s: &'static str| std::ffi::OsStr::new(s);
+    let mut align: Vec<&std::ffi::OsStr> = vec![os("align"), log.as_os_str()];
+    align.extend(SITE.iter().map(|s| os(s)));
+    let mut align_json = align.clone();
+    align_json.extend([os("--json"), os("-")]);
+    for args in [
+        vec![os("reproduce"), os("--duration"), os("60")],
+        align,
+        align_json,
+    ] {
+        let (status, err) = run_with_closed_stdout(&args);
+        assert_ne!(status.code(), Some(101), "{args:?}: {err}");
+        assert!(!err.contains("panicked"), "{args:?}: {err}");
+        // SIGPIPE is 13 on Linux and macOS.
+        assert_eq!(status.signal(), Some(13), "{args:?}: {status:?} {err}");
+        assert!(err.is_empty(), "{args:?}: {err}");
+    }
+}
