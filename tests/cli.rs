@@ -1017,3 +1017,222 @@ fn a_closed_stdout_ends_quietly_by_sigpipe_not_a_panic() {
         assert!(err.is_empty(), "{args:?}: {err}");
     }
 }
+
+/// Runs `taraz ARGS`, expecting exit 2 with one line on stderr containing `needle` and
+/// nothing on stdout.
+fn expect_usage(args: &[&std::ffi::OsStr], needle: &str) {
+    let out = taraz().args(args).output().unwrap();
+    let err = String::from_utf8_lossy(&out.stderr);
+    assert_eq!(out.status.code(), Some(2), "{args:?}: {err}");
+    assert!(out.stdout.is_empty(), "{args:?}: stdout not empty");
+    assert_eq!(err.lines().count(), 1, "{args:?}: {err}");
+    assert!(err.contains(needle), "{args:?}: {err}");
+}
+
+/// `align LOG SITE EXTRA…` as OS strings.
+fn align_args<'a>(log: &'a Path, extra: &[&'a std::ffi::OsStr]) -> Vec<&'a std::ffi::OsStr> {
+    let mut v: Vec<&std::ffi::OsStr> = vec!["align".as_ref(), log.as_os_str()];
+    v.extend(SITE.iter().map(std::ffi::OsStr::new));
+    v.extend_from_slice(extra);
+    v
+}
+
+#[test]
+fn an_output_that_is_an_input_or_another_output_is_refused_and_nothing_changes() {
+    let dir = TempDir::new().unwrap();
+    let (log, truth) = simulate(dir.path(), &[], "keep.csv");
+    let before = fs::read(&log).unwrap();
+    let truth_before = fs::read(&truth).unwrap();
+    let os = |s: &'static str| std::ffi::OsStr::new(s);
+    // The same file by another spelling and through a hard link: identity, not strings.
+    let dotted = dir.path().join(".").join("keep.csv");
+    let linked = dir.path().join("linked.csv");
+    fs::hard_link(&log, &linked).unwrap();
+    for out in [log.as_os_str(), dotted.as_os_str(), linked.as_os_str()] {
+        expect_usage(
+            &align_args(&log, &[os("--json"), out]),
+            "same file as the log",
+        );
+    }
+    expect_usage(
+        &align_args(
+            &log,
+            &[
+                os("--truth"),
+                truth.as_os_str(),
+                os("--json"),
+                truth.as_os_str(),
+            ],
+        ),
+        "same file as --truth",
+    );
+    let png = dir.path().join("twice.png");
+    expect_usage(
+        &align_args(
+            &log,
+            &[os("--json"), png.as_os_str(), os("--plot"), png.as_os_str()],
+        ),
+        "same file as --json",
+    );
+    assert!(!png.exists());
+    expect_usage(
+        &[
+            os("allan"),
+            log.as_os_str(),
+            os("--json"),
+            dotted.as_os_str(),
+        ],
+        "same file as the log",
+    );
+    assert_eq!(fs::read(&log).unwrap(), before, "the log was changed");
+    assert_eq!(
+        fs::read(&truth).unwrap(),
+        truth_before,
+        "the truth was changed"
+    );
+    // simulate: the log and the truth on one new file, or over the scenario.
+    let sc = dir.path().join("scenario.toml");
+    let x = dir.path().join("x.csv");
+    fn sim<'a>(sc: &'a Path, o: &'a Path, t: &'a Path) -> Vec<&'a std::ffi::OsStr> {
+        let os = |s: &'static str| std::ffi::OsStr::new(s);
+        vec![
+            os("simulate"),
+            os("--scenario"),
+            sc.as_os_str(),
+            os("-o"),
+            o.as_os_str(),
+            os("--truth"),
+            t.as_os_str(),
+        ]
+    }
+    expect_usage(&sim(&sc, &x, &x), "same file as -o");
+    assert!(!x.exists());
+    let sc_before = fs::read(&sc).unwrap();
+    expect_usage(&sim(&sc, &sc, &x), "same file as --scenario");
+    assert_eq!(fs::read(&sc).unwrap(), sc_before);
+    // Only the files made above are in the directory (no temporaries).
+    let mut names: Vec<String> = fs::read_dir(dir.path())
+        .unwrap()
+        .map(|e| e.unwrap().file_name().to_string_lossy().into_owned())
+        .collect();
+    names.sort();
+    assert_eq!(
+        names,
+        [
+            "keep.csv",
+            "keep.csv.truth.json",
+            "linked.csv",
+            "scenario.toml"
+        ]
+    );
+}
+
+#[test]
+fn several_outputs_are_written_all_or_nothing() {
+    let dir = TempDir::new().unwrap();
+    let (log, _) = simulate(dir.path(), &[], "all.csv");
+    let os = |s: &'static str| std::ffi::OsStr::new(s);
+    let a = dir.path().join("a.json");
+    fs::write(&a, "old\n").unwrap();
+    let bad = dir.path().join("nodir").join("x.png");
+    expect_usage(
+        &align_args(
+            &log,
+            &[os("--json"), a.as_os_str(), os("--plot"), bad.as_os_str()],
+        ),
+        "does not exist",
+    );
+    assert_eq!(
+        fs::read_to_string(&a).unwrap(),
+        "old\n",
+        "--json was written"
+    );
+    // The plot staged first, the JSON failing: the plot is not written either.
+    let png = dir.path().join("p.png");
+    let bad_json = dir.path().join("nodir").join("x.json");
+    expect_usage(
+        &align_args(
+            &log,
+            &[
+                os("--json"),
+                bad_json.as_os_str(),
+                os("--plot"),
+                png.as_os_str(),
+            ],
+        ),
+        "does not exist",
+    );
+    assert!(!png.exists(), "--plot was written");
+    let mut names: Vec<String> = fs::read_dir(dir.path())
+        .unwrap()
+        .map(|e| e.unwrap().file_name().to_string_lossy().into_owned())
+        .collect();
+    names.sort();
+    assert_eq!(
+        names,
+        ["a.json", "all.csv", "all.csv.truth.json", "scenario.toml"]
+    );
+    // Both good: both written; a replaced file keeps its permissions.
+    #[cfg(unix)]
+    {
+        use std::os::unix::fs::PermissionsExt;
+        fs::set_permissions(&a, fs::Permissions::from_mode(0o640)).unwrap();
+        taraz()
+            .args(align_args(
+                &log,
+                &[os("--json"), a.as_os_str(), os("--plot"), png.as_os_str()],
+            ))
+            .assert()
+            .success();
+        assert_eq!(
+            fs::metadata(&a).unwrap().permissions().mode() & 0o777,
+            0o640
+        );
+        assert!(read_json(&a).is_object());
+        assert!(png_size(&png).0 > 0);
+    }
+}
+
+#[cfg(unix)]
+#[test]
+fn non_regular_outputs_are_written_in_place() {
+    use std::os::unix::fs::FileTypeExt;
+    let dir = TempDir::new().unwrap();
+    let (log, _) = simulate(dir.path(), &[], "dev.csv");
+    let os = |s: &'static str| std::ffi::OsStr::new(s);
+    taraz()
+        .args(align_args(&log, &[os("--json"), os("/dev/null")]))
+        .assert()
+        .success();
+    assert!(fs::metadata("/dev/null")
+        .unwrap()
+        .file_type()
+        .is_char_device());
+    // A FIFO stays a FIFO and its reader gets the JSON.
+    let fifo = dir.path().join("out.fifo");
+    let st = std::process::Command::new("mkfifo")
+        .arg(&fifo)
+        .status()
+        .unwrap();
+    assert!(st.success());
+    let reader = {
+        let fifo = fifo.clone();
+        std::thread::spawn(move || fs::read_to_string(fifo).unwrap())
+    };
+    let out = taraz()
+        .args(align_args(&log, &[os("--json"), fifo.as_os_str()]))
+        .output()
+        .unwrap();
+    assert!(
+        out.status.success(),
+        "{}",
+        String::from_utf8_lossy(&out.stderr)
+    );
+    assert!(
+        fs::symlink_metadata(&fifo).unwrap().file_type().is_fifo(),
+        "the FIFO was replaced"
+    );
+    let text = reader.join().unwrap();
+    let v: Value = serde_json::from_str(&text).unwrap();
+    assert!(v.is_object());
+}

@@ -7,7 +7,7 @@
 //! `taraz_align::align_methods`, judges each with `taraz_align::report::MethodReport` and
 //! prints / writes JSON / plots through [`super::align_output`].
 
-use std::path::PathBuf;
+use std::path::{Path, PathBuf};
 
 use clap::Args;
 use taraz_align::config::{Mode, MotionPolicy};
@@ -20,8 +20,9 @@ use taraz_imu::{Grade, ImuLog, StaticChecks};
 use taraz_sins::Attitude;
 
 use super::align_output::{plot_data, print_report, to_json, Context, Outcome, Truth};
-use super::cli_error::{require_extension, write_json, CliError};
+use super::cli_error::{require_extension, CliError};
 pub use super::log_args::LogArgs;
+use super::outputs::{check_distinct, Outputs};
 use super::plot;
 
 /// Options of `taraz align`.
@@ -220,6 +221,16 @@ fn all_failed(outcomes: &[Outcome]) -> Result<(), CliError> {
     Err(CliError::usage(why.join("; ")))
 }
 
+/// Refuses outputs that are the same file as an input or as each other.
+fn check_outputs(args: &AlignArgs) -> Result<(), CliError> {
+    let mut inputs = args.input.inputs();
+    if let Some(t) = &args.truth {
+        inputs.push(("--truth", t));
+    }
+    let outputs = LogArgs::outputs(args.json.as_deref(), args.plot.as_deref());
+    check_distinct(&inputs, &outputs)
+}
+
 /// Runs `taraz align`.
 pub fn run(args: &AlignArgs) -> Result<(), CliError> {
     // Validate cheap options before reading the file.
@@ -247,6 +258,7 @@ pub fn run(args: &AlignArgs) -> Result<(), CliError> {
         }
     }
     let noise = noise_source(args)?;
+    check_outputs(args)?;
     let known = match &args.attitude {
         Some(a) => Some(parse_triple(a, "--attitude")?),
         None => None,
@@ -318,13 +330,11 @@ pub fn run(args: &AlignArgs) -> Result<(), CliError> {
         truth,
         priors: (cfg.priors.accel_bias, cfg.priors.gyro_bias),
     };
-    let json_value = to_json(&ctx, &outcomes);
+    // Compute every output first, then write them all (or none), then the report.
     let json_to_stdout = args.json.as_deref() == Some("-");
-    if !json_to_stdout {
-        print_report(&ctx, &outcomes);
-    }
+    let mut out = Outputs::new();
     if let Some(target) = &args.json {
-        write_json(target, &json_value)?;
+        out.stage_json(Path::new(target), &to_json(&ctx, &outcomes))?;
     }
     if let Some(p) = &args.plot {
         let rep = outcomes
@@ -335,8 +345,12 @@ pub fn run(args: &AlignArgs) -> Result<(), CliError> {
             .ok_or_else(|| {
                 CliError::usage("--plot needs a filter method (traditional, proposed or all)")
             })?;
-        plot::plot_alignment(p, &plot_data(&ctx, rep)?)?;
-        if !json_to_stdout {
+        plot::stage_alignment(&mut out, p, &plot_data(&ctx, rep)?)?;
+    }
+    out.commit()?;
+    if !json_to_stdout {
+        print_report(&ctx, &outcomes);
+        if let Some(p) = &args.plot {
             println!("plot written to {}", p.display());
         }
     }

@@ -9,8 +9,9 @@ use serde_json::{json, Value};
 use taraz_imu::allan::{allan_log, AllanCurve, AllanOptions, NoiseFit};
 use taraz_imu::spec::units::{DEG, DEG_PER_H, MICRO_G};
 
-use super::cli_error::{require_extension, write_json, CliError};
+use super::cli_error::{require_extension, CliError};
 use super::log_args::LogArgs;
+use super::outputs::{check_distinct, Outputs};
 use super::plot::{self, AllanPlot, AllanSeries};
 
 /// Options of `taraz allan`.
@@ -101,6 +102,10 @@ pub fn run(args: &AllanArgs) -> Result<(), CliError> {
     if args.points_per_decade == 0 || args.points_per_decade > 100 {
         return Err(CliError::usage("--points-per-decade must be in 1..=100"));
     }
+    check_distinct(
+        &args.input.inputs(),
+        &LogArgs::outputs(args.json.as_deref(), args.plot.as_deref()),
+    )?;
     let log = args.input.load()?;
     let opts = AllanOptions {
         points_per_decade: args.points_per_decade,
@@ -136,44 +141,10 @@ pub fn run(args: &AllanArgs) -> Result<(), CliError> {
         "accel": (0..3).map(|k| (axes[k].to_string(), curve_json(&curves.accel[k], a_rate, &aconv[k])))
             .collect::<serde_json::Map<_, _>>(),
     });
-    let to_stdout = args.json.as_deref() == Some("-");
-    if !to_stdout {
-        println!(
-            "taraz allan: {source} — {} samples at {:.2} Hz ({:.1} s), τ = {:.3} .. {:.1} s",
-            log.len(),
-            1.0 / log.dt,
-            log.duration(),
-            curves.gyro[0].tau.first().copied().unwrap_or(0.0),
-            curves.gyro[0].tau.last().copied().unwrap_or(0.0)
-        );
-        println!("  gyro   N (ARW, °/√h)   B (°/h) at τ (s)        K (°/h/√h)");
-        for k in 0..3 {
-            let f = &gconv[k];
-            println!(
-                "    {}    {:>12}   {:>10} at {:>8}   {:>12}",
-                axes[k],
-                opt(f.white, 4),
-                opt(f.bias_instability.map(|b| b.0), 3),
-                opt(f.bias_instability.map(|b| b.1), 1),
-                opt(f.random_walk, 3)
-            );
-        }
-        println!("  accel  N (VRW, m/s/√h) B (µg) at τ (s)         K (µg/√h)");
-        for k in 0..3 {
-            let f = &aconv[k];
-            println!(
-                "    {}    {:>12}   {:>10} at {:>8}   {:>12}",
-                axes[k],
-                opt(f.white, 4),
-                opt(f.bias_instability.map(|b| b.0), 2),
-                opt(f.bias_instability.map(|b| b.1), 1),
-                opt(f.random_walk, 2)
-            );
-        }
-        println!("  (— : the curve has no such region in this log; B needs a flat floor inside the reliable τ range)");
-    }
+    // Compute every output first, then write them all (or none), then the table.
+    let mut out = Outputs::new();
     if let Some(t) = &args.json {
-        write_json(t, &value)?;
+        out.stage_json(std::path::Path::new(t), &value)?;
     }
     if let Some(p) = &args.plot {
         let name = args
@@ -211,10 +182,47 @@ pub fn run(args: &AllanArgs) -> Result<(), CliError> {
                 })
                 .collect(),
         };
-        plot::plot_allan(p, &data)?;
-        if !to_stdout {
-            println!("plot written to {}", p.display());
+        plot::stage_allan(&mut out, p, &data)?;
+    }
+    out.commit()?;
+    let to_stdout = args.json.as_deref() == Some("-");
+    if !to_stdout {
+        println!(
+            "taraz allan: {source} — {} samples at {:.2} Hz ({:.1} s), τ = {:.3} .. {:.1} s",
+            log.len(),
+            1.0 / log.dt,
+            log.duration(),
+            curves.gyro[0].tau.first().copied().unwrap_or(0.0),
+            curves.gyro[0].tau.last().copied().unwrap_or(0.0)
+        );
+        println!("  gyro   N (ARW, °/√h)   B (°/h) at τ (s)        K (°/h/√h)");
+        for k in 0..3 {
+            let f = &gconv[k];
+            println!(
+                "    {}    {:>12}   {:>10} at {:>8}   {:>12}",
+                axes[k],
+                opt(f.white, 4),
+                opt(f.bias_instability.map(|b| b.0), 3),
+                opt(f.bias_instability.map(|b| b.1), 1),
+                opt(f.random_walk, 3)
+            );
         }
+        println!("  accel  N (VRW, m/s/√h) B (µg) at τ (s)         K (µg/√h)");
+        for k in 0..3 {
+            let f = &aconv[k];
+            println!(
+                "    {}    {:>12}   {:>10} at {:>8}   {:>12}",
+                axes[k],
+                opt(f.white, 4),
+                opt(f.bias_instability.map(|b| b.0), 2),
+                opt(f.bias_instability.map(|b| b.1), 1),
+                opt(f.random_walk, 2)
+            );
+        }
+        println!("  (— : the curve has no such region in this log; B needs a flat floor inside the reliable τ range)");
+    }
+    if let (Some(p), false) = (&args.plot, to_stdout) {
+        println!("plot written to {}", p.display());
     }
     Ok(())
 }

@@ -10,8 +10,10 @@ use clap::Args;
 use taraz_calib::{calibrate, CalibOptions, CalibrationReport, InputUnits};
 use taraz_imu::spec::units::{DEG, MILLI_G};
 
-use super::cli_error::{require_extension, write_json, CliError};
+use super::cli_error::{require_extension, CliError};
+use super::log_args::LogArgs as Log;
 use super::log_args::LogArgs;
+use super::outputs::{check_distinct, Outputs};
 use super::plot::{self, AlignPlot, Series};
 
 /// Options of `taraz calibrate`.
@@ -99,19 +101,23 @@ pub fn run(args: &CalibrateArgs) -> Result<(), CliError> {
         require_extension(p, &["png", "svg"])?;
     }
     let opts = options(args)?;
+    check_distinct(
+        &args.input.inputs(),
+        &Log::outputs(args.json.as_deref(), args.plot.as_deref()),
+    )?;
     let log = args.input.load()?;
     let rep = calibrate(&log, &opts).map_err(|e| CliError::usage(e.to_string()))?;
+    // Compute every output first, then write them all (or none), then the table.
+    let mut out = Outputs::new();
     if let Some(p) = &args.plot {
-        plot_residuals(p, &args.input.log, &rep)?;
+        stage_residuals(&mut out, p, &args.input.log, &rep)?;
     }
-    match args.json.as_deref() {
-        Some(target) => {
-            write_json(target, &rep.calibration.to_json())?;
-            if target != "-" {
-                print_table(&rep, args.counts);
-            }
-        }
-        None => print_table(&rep, args.counts),
+    if let Some(target) = &args.json {
+        out.stage_json(Path::new(target), &rep.calibration.to_json())?;
+    }
+    out.commit()?;
+    if args.json.as_deref() != Some("-") {
+        print_table(&rep, args.counts);
     }
     Ok(())
 }
@@ -167,7 +173,12 @@ fn print_table(rep: &CalibrationReport, counts: bool) {
     );
 }
 
-fn plot_residuals(path: &Path, log: &Path, rep: &CalibrationReport) -> Result<(), CliError> {
+fn stage_residuals(
+    out: &mut Outputs,
+    path: &Path,
+    log: &Path,
+    rep: &CalibrationReport,
+) -> Result<(), CliError> {
     // One point per static interval at its mid-time; the "before" residual is the raw
     // |f̃| − g of the same interval.
     let t: Vec<f64> = rep
@@ -204,5 +215,5 @@ fn plot_residuals(path: &Path, log: &Path, rep: &CalibrationReport) -> Result<()
             },
         ],
     };
-    plot::plot_alignment(path, &data)
+    plot::stage_alignment(out, path, &data)
 }

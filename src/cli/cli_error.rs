@@ -1,12 +1,11 @@
-//! Shared CLI plumbing of the data subcommands: the error type and exit codes, atomic
-//! output files, JSON output and a progress bar.
+//! Shared CLI plumbing of the data subcommands: the error type and exit codes, and a
+//! progress bar. (Output files: [`super::outputs`].)
 //!
 //! Exit codes (conventional): 0 success, 2 bad input or usage (the message names the
 //! problem), 1 internal error.
 
-use std::fs;
-use std::io::{self, BufWriter, IsTerminal, Write};
-use std::path::{Path, PathBuf};
+use std::io::{self, IsTerminal};
+use std::path::Path;
 
 use indicatif::{ProgressBar, ProgressDrawTarget, ProgressStyle};
 use taraz_align::AlignError;
@@ -94,53 +93,6 @@ pub fn exit_on_error(r: Result<(), CliError>) -> Result<(), String> {
             std::process::exit(e.exit_code());
         }
     }
-}
-
-/// Temporary sibling path used by [`write_atomic`].
-fn temp_path(path: &Path) -> PathBuf {
-    let name = path
-        .file_name()
-        .map(|n| n.to_string_lossy().into_owned())
-        .unwrap_or_else(|| "out".into());
-    path.with_file_name(format!(".{name}.tmp-{}", std::process::id()))
-}
-
-/// Writes a file atomically: `write` fills a temporary sibling file, which is flushed,
-/// synced and renamed over `path`. On any error the temporary file is removed, so no
-/// partial output is left.
-pub fn write_atomic<F>(path: &Path, write: F) -> Result<(), CliError>
-where
-    F: FnOnce(&mut BufWriter<fs::File>) -> Result<(), CliError>,
-{
-    let tmp = temp_path(path);
-    let io_err = |e: io::Error| CliError::usage(format!("cannot write {}: {e}", path.display()));
-    let file = fs::File::create(&tmp).map_err(io_err)?;
-    let mut w = BufWriter::new(file);
-    let result = write(&mut w)
-        .and_then(|()| w.flush().map_err(io_err))
-        .and_then(|()| w.get_ref().sync_all().map_err(io_err));
-    drop(w);
-    match result.and_then(|()| fs::rename(&tmp, path).map_err(io_err)) {
-        Ok(()) => Ok(()),
-        Err(e) => {
-            let _ = fs::remove_file(&tmp);
-            Err(e)
-        }
-    }
-}
-
-/// Writes pretty JSON to `target`: `-` is stdout, anything else a file (atomically).
-pub fn write_json(target: &str, value: &serde_json::Value) -> Result<(), CliError> {
-    let text = serde_json::to_string_pretty(value)
-        .map_err(|e| CliError::internal(format!("JSON encoding failed: {e}")))?;
-    if target == "-" {
-        let mut out = io::stdout().lock();
-        writeln!(out, "{text}").map_err(|e| CliError::internal(format!("stdout: {e}")))?;
-        return Ok(());
-    }
-    write_atomic(Path::new(target), |w| {
-        writeln!(w, "{text}").map_err(|e| CliError::usage(format!("cannot write {target}: {e}")))
-    })
 }
 
 /// A progress bar over `len` steps on stderr; hidden when stderr is not a terminal or

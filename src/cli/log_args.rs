@@ -98,6 +98,32 @@ impl LogArgs {
         Ok(opts)
     }
 
+    /// The input files, named as on the command line (for
+    /// [`super::outputs::check_distinct`]).
+    pub fn inputs(&self) -> Vec<(&'static str, &std::path::Path)> {
+        let mut v = vec![("the log", self.log.as_path())];
+        if let Some(c) = &self.calibration {
+            v.push(("--calibration", c.as_path()));
+        }
+        v
+    }
+
+    /// The output files of `--json` (unless `-`) and `--plot`, for
+    /// [`super::outputs::check_distinct`].
+    pub fn outputs<'a>(
+        json: Option<&'a str>,
+        plot: Option<&'a std::path::Path>,
+    ) -> Vec<(&'static str, &'a std::path::Path)> {
+        let mut v = Vec::new();
+        if let Some(j) = json {
+            v.push(("--json", std::path::Path::new(j)));
+        }
+        if let Some(p) = plot {
+            v.push(("--plot", p));
+        }
+        v
+    }
+
     /// Reads and validates the whole log.
     pub fn load(&self) -> Result<ImuLog, CliError> {
         let opts = self.read_options()?;

@@ -13,6 +13,7 @@ pub mod common;
 pub mod log_args;
 pub mod montecarlo;
 pub mod observability;
+pub mod outputs;
 pub mod plot;
 pub mod reproduce;
 pub mod simulate;

@@ -24,7 +24,8 @@ use taraz_sins::error_model::{f15, f6};
 use taraz_sins::observability::{state_scale15, NAMES15, NAMES6};
 use taraz_sins::{stationary_sensor_outputs, Attitude};
 
-use super::cli_error::{write_json, CliError};
+use super::cli_error::CliError;
+use super::outputs::{check_distinct, Outputs};
 use super::simulate::ScenarioFile;
 
 /// Which error model.
@@ -141,6 +142,12 @@ pub fn run(args: &ObservabilityArgs) -> Result<(), CliError> {
             "--observe needs at least one of velocity, attitude, position",
         ));
     }
+    if let (Some(sc), Some(j)) = (&args.scenario, &args.json) {
+        check_distinct(
+            &[("--scenario", sc.as_path())],
+            &[("--json", std::path::Path::new(j))],
+        )?;
+    }
     let (pos, att, source) = match &args.scenario {
         Some(p) => {
             let s = ScenarioFile::load(p)?;
@@ -183,6 +190,11 @@ pub fn run(args: &ObservabilityArgs) -> Result<(), CliError> {
         "degree_of_observability": a.names.iter().zip(&a.obs.degree)
             .map(|(k, d)| (k.clone(), json!(d))).collect::<serde_json::Map<_, _>>(),
     });
+    if let Some(t) = &args.json {
+        let mut out = Outputs::new();
+        out.stage_json(std::path::Path::new(t), &value)?;
+        out.commit()?;
+    }
     if args.json.as_deref() != Some("-") {
         println!(
             "taraz observability: {n}-state static model at {lat:.4}° N, {lon:.4}° E, {h:.0} m; roll {:.2}°, pitch {:.2}°, yaw {:.2}° ({source})",
@@ -207,9 +219,6 @@ pub fn run(args: &ObservabilityArgs) -> Result<(), CliError> {
         println!(
             "  states: δp_E = (N+h)cos L·δl, δp_N = (M+h)·δL (m); ε in rad; b_a/g is the tilt (rad) an accelerometer bias mimics; b_g/Ω is a gyro bias in Earth rates (Ω = 7.292115e-5 rad/s)"
         );
-    }
-    if let Some(t) = &args.json {
-        write_json(t, &value)?;
     }
     Ok(())
 }

@@ -1,9 +1,9 @@
 //! Plots (plotters): alignment time histories, Monte-Carlo spread and NEES, Allan
 //! deviation. PNG or SVG is chosen by the file extension; every function takes plain data
-//! so any subcommand can call it. Files are written atomically (temporary sibling, then
-//! rename), so a failed plot leaves no partial file.
+//! so any subcommand can call it. `plot_*` write one file; `stage_*` stage it into an
+//! [`Outputs`] with the command's other outputs (all or nothing, no partial file).
 
-use std::path::{Path, PathBuf};
+use std::path::Path;
 use std::sync::Once;
 
 use plotters::coord::Shift;
@@ -11,6 +11,7 @@ use plotters::prelude::*;
 use plotters::style::FontStyle;
 
 use super::cli_error::{require_extension, CliError};
+use super::outputs::Outputs;
 
 /// Pixel size of the alignment plot (width, height).
 pub const ALIGN_SIZE: (u32, u32) = (1500, 1100);
@@ -133,39 +134,33 @@ fn de<E: std::fmt::Debug>(e: E) -> DrawErr {
     format!("{e:?}")
 }
 
-fn temp_sibling(path: &Path, ext: &str) -> PathBuf {
-    let name = path
-        .file_stem()
-        .map(|n| n.to_string_lossy().into_owned())
-        .unwrap_or_else(|| "plot".into());
-    path.with_file_name(format!(".{name}.tmp-{}.{ext}", std::process::id()))
-}
-
-/// Draws with `f` on a PNG or SVG area at `path`, atomically.
+/// Stages a drawing with `f` on a PNG or SVG area for `path` in `out` (see
+/// [`Outputs`]): nothing reaches `path` before `out` is committed.
 macro_rules! with_area {
-    ($path:expr, $size:expr, $f:expr) => {{
+    ($out:expr, $path:expr, $size:expr, $f:expr) => {{
+        let out: &mut Outputs = $out;
         let path: &Path = $path;
         let ext = require_extension(path, &["png", "svg"])?.to_ascii_lowercase();
         register_font();
-        let tmp = temp_sibling(path, &ext);
-        let result: Result<(), DrawErr> = if ext == "svg" {
-            let root = SVGBackend::new(&tmp, $size).into_drawing_area();
-            ($f)(&root).and_then(|()| root.present().map_err(de))
-        } else {
-            let root = BitMapBackend::new(&tmp, $size).into_drawing_area();
-            ($f)(&root).and_then(|()| root.present().map_err(de))
-        };
-        match result.and_then(|()| std::fs::rename(&tmp, path).map_err(de)) {
-            Ok(()) => Ok(()),
-            Err(e) => {
-                let _ = std::fs::remove_file(&tmp);
-                Err(CliError::internal(format!(
-                    "cannot draw {}: {e}",
-                    path.display()
-                )))
-            }
-        }
+        out.stage(path, &format!(".{ext}"), |tmp| {
+            let tmp = tmp.path().to_path_buf();
+            let result: Result<(), DrawErr> = if ext == "svg" {
+                let root = SVGBackend::new(&tmp, $size).into_drawing_area();
+                ($f)(&root).and_then(|()| root.present().map_err(de))
+            } else {
+                let root = BitMapBackend::new(&tmp, $size).into_drawing_area();
+                ($f)(&root).and_then(|()| root.present().map_err(de))
+            };
+            result.map_err(|e| CliError::internal(format!("cannot draw {}: {e}", path.display())))
+        })
     }};
+}
+
+/// Stages with `stage` into a fresh [`Outputs`] and commits it: one output on its own.
+fn write_one(stage: impl FnOnce(&mut Outputs) -> Result<(), CliError>) -> Result<(), CliError> {
+    let mut out = Outputs::new();
+    stage(&mut out)?;
+    out.commit()
 }
 
 fn range_of<'a>(vals: impl Iterator<Item = &'a f64>) -> (f64, f64) {
@@ -289,16 +284,16 @@ fn titled<DB: DrawingBackend>(
     root.titled(title, ("sans-serif", 24)).map_err(de)
 }
 
-/// Alignment plot: attitude (or attitude error) and bias estimates against time, each with
-/// ±3σ, truth when known. Three panels per row.
-pub fn plot_alignment(path: &Path, data: &AlignPlot) -> Result<(), CliError> {
+/// Alignment plot, staged into `out`: attitude (or attitude error) and bias estimates
+/// against time, each with ±3σ, truth when known. Three panels per row.
+pub fn stage_alignment(out: &mut Outputs, path: &Path, data: &AlignPlot) -> Result<(), CliError> {
     if data.t.is_empty() || data.panels.is_empty() {
         return Err(CliError::usage(
             "nothing to plot: the time history is empty",
         ));
     }
     let rows = data.panels.len().div_ceil(3);
-    with_area!(path, ALIGN_SIZE, |root: &DrawingArea<_, Shift>| {
+    with_area!(out, path, ALIGN_SIZE, |root: &DrawingArea<_, Shift>| {
         let inner = titled(root, &data.title)?;
         let cells = inner.split_evenly((rows, 3));
         for (cell, s) in cells.iter().zip(&data.panels) {
@@ -435,12 +430,17 @@ fn draw_nees_panel<DB: DrawingBackend>(
 /// Monte-Carlo plot: per-component error spread against time beside the mean filter σ and
 /// the white-noise bound, plus the average-NEES trace with its χ² band (last panel).
 pub fn plot_monte_carlo(path: &Path, data: &McPlot) -> Result<(), CliError> {
+    write_one(|o| stage_monte_carlo(o, path, data))
+}
+
+/// [`plot_monte_carlo`] staged into `out`.
+pub fn stage_monte_carlo(out: &mut Outputs, path: &Path, data: &McPlot) -> Result<(), CliError> {
     if data.t.is_empty() {
         return Err(CliError::usage("nothing to plot: the time axis is empty"));
     }
     let panels = data.components.len() + 1;
     let rows = panels.div_ceil(3);
-    with_area!(path, MC_SIZE, |root: &DrawingArea<_, Shift>| {
+    with_area!(out, path, MC_SIZE, |root: &DrawingArea<_, Shift>| {
         let inner = titled(root, &data.title)?;
         let cells = inner.split_evenly((rows, 3));
         for (cell, c) in cells.iter().zip(&data.components) {
@@ -583,10 +583,11 @@ pub fn sig3(x: f64) -> String {
     format!("{x:.dec$}")
 }
 
-/// Allan plot: log-log deviation per axis with the fitted −1/2 and +1/2 lines (dashed)
-/// and the bias-instability floor (triangle); gyro and accelerometer side by side.
-pub fn plot_allan(path: &Path, data: &AllanPlot) -> Result<(), CliError> {
-    with_area!(path, ALLAN_SIZE, |root: &DrawingArea<_, Shift>| {
+/// Allan plot, staged into `out`: log-log deviation per axis with the fitted −1/2 and
+/// +1/2 lines (dashed) and the bias-instability floor (triangle); gyro and accelerometer
+/// side by side.
+pub fn stage_allan(out: &mut Outputs, path: &Path, data: &AllanPlot) -> Result<(), CliError> {
+    with_area!(out, path, ALLAN_SIZE, |root: &DrawingArea<_, Shift>| {
         let inner = titled(root, &data.title)?;
         let cells = inner.split_evenly((1, 2));
         draw_allan_panel(&cells[0], "gyroscopes", &data.gyro_unit, &data.gyro)?;

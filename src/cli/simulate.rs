@@ -51,7 +51,8 @@ use taraz_imu::spec::GaussMarkov;
 use taraz_imu::{DataForm, Grade, ImuErrorSpec};
 use taraz_sins::Attitude;
 
-use super::cli_error::{write_atomic, write_json, CliError};
+use super::cli_error::CliError;
+use super::outputs::{check_distinct, Outputs};
 
 /// Output format of `simulate`.
 #[derive(Debug, Clone, Copy, PartialEq, Eq, ValueEnum, Default)]
@@ -359,6 +360,11 @@ pub fn run(args: &SimulateArgs) -> Result<(), CliError> {
             "--increments applies to CSV output; KF-GINS output is always increments",
         ));
     }
+    let mut outputs = vec![("-o", args.output.as_path())];
+    if let Some(t) = &args.truth {
+        outputs.push(("--truth", t.as_path()));
+    }
+    check_distinct(&[("--scenario", args.scenario.as_path())], &outputs)?;
     let file = ScenarioFile::load(&args.scenario)?;
     let mut scenario = file
         .scenario()
@@ -392,7 +398,11 @@ pub fn run(args: &SimulateArgs) -> Result<(), CliError> {
             CliError::usage(format!("cannot write {}: line {line}: {e}", out.display()))
         }
     };
-    write_atomic(out, |w| {
+    // Stage every output first, then write them all (or none).
+    let mut staged = Outputs::new();
+    staged.stage(out, "", |tmp| {
+        let mut w = std::io::BufWriter::new(tmp);
+        let w = &mut w;
         let mut line = String::with_capacity(160);
         if args.format == OutFormat::Csv {
             let header = match form {
@@ -432,7 +442,7 @@ pub fn run(args: &SimulateArgs) -> Result<(), CliError> {
             line.push('\n');
             w.write_all(line.as_bytes()).map_err(io(k + 2))?;
         }
-        Ok(())
+        w.flush().map_err(io(n + 1))
     })?;
     let e = file.attitude().euler();
     let att = [e.roll / DEG, e.pitch / DEG, e.yaw / DEG];
@@ -459,8 +469,9 @@ pub fn run(args: &SimulateArgs) -> Result<(), CliError> {
             "duration_s": scenario.duration,
             "samples": n,
         });
-        write_json(&tp.display().to_string(), &v)?;
+        staged.stage_json(tp, &v)?;
     }
+    staged.commit()?;
     let a = ug(&accel_eff);
     let g = dh(&gyro_eff);
     println!(
