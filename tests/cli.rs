@@ -1236,3 +1236,51 @@ fn non_regular_outputs_are_written_in_place() {
     let v: Value = serde_json::from_str(&text).unwrap();
     assert!(v.is_object());
 }
+
+#[test]
+fn dash_reads_the_log_from_stdin() {
+    let dir = TempDir::new().unwrap();
+    let (log, _) = simulate(dir.path(), &[], "stdin.csv");
+    let from_file = align_json(&log, &[]);
+    let out = taraz()
+        .args(["align", "-"])
+        .args(SITE)
+        .args(["--json", "-"])
+        .pipe_stdin(&log)
+        .unwrap()
+        .output()
+        .unwrap();
+    assert!(
+        out.status.success(),
+        "{}",
+        String::from_utf8_lossy(&out.stderr)
+    );
+    let from_stdin: Value = serde_json::from_slice(&out.stdout).unwrap();
+    assert_eq!(from_stdin["accel_bias_ug"], from_file["accel_bias_ug"]);
+    assert_eq!(from_stdin["gyro_bias_deg_h"], from_file["gyro_bias_deg_h"]);
+    assert_eq!(from_stdin["samples_used"], 6000);
+    let out = taraz()
+        .args(["allan", "-", "--json", "-"])
+        .pipe_stdin(&log)
+        .unwrap()
+        .output()
+        .unwrap();
+    assert!(
+        out.status.success(),
+        "{}",
+        String::from_utf8_lossy(&out.stderr)
+    );
+    let v: Value = serde_json::from_slice(&out.stdout).unwrap();
+    assert_eq!(v["samples"], 6000);
+    // A bad stdin is named as such (exit 2, one line).
+    let out = taraz()
+        .args(["allan", "-"])
+        .write_stdin("t,gx,gy,gz,ax,ay,az\n0,a,0,0,0,0,9.8\n")
+        .output()
+        .unwrap();
+    assert_eq!(out.status.code(), Some(2));
+    assert!(out.stdout.is_empty());
+    let err = String::from_utf8_lossy(&out.stderr);
+    assert!(err.starts_with("taraz: stdin: "), "{err}");
+    assert_eq!(err.lines().count(), 1, "{err}");
+}

@@ -1,7 +1,7 @@
 //! How to read an IMU log (shared by `align` and `allan`): format, columns, units,
 //! increments, axis remapping, gaps.
 
-use std::io::BufReader;
+use std::io::{BufRead, BufReader};
 use std::path::PathBuf;
 
 use clap::{Args, ValueEnum};
@@ -23,7 +23,8 @@ pub enum LogFormat {
 /// How to read an IMU log (shared by `align` and `allan`).
 #[derive(Debug, Clone, Args)]
 pub struct LogArgs {
-    /// IMU log file (CSV with a header, or KF-GINS text with --format kfgins).
+    /// IMU log file (CSV with a header, or KF-GINS text with --format kfgins); `-` reads
+    /// standard input.
     #[arg(value_name = "LOG")]
     pub log: PathBuf,
     /// Log format.
@@ -127,10 +128,19 @@ impl LogArgs {
     /// Reads and validates the whole log.
     pub fn load(&self) -> Result<ImuLog, CliError> {
         let opts = self.read_options()?;
-        let name = self.log.display().to_string();
-        let file = std::fs::File::open(&self.log)
-            .map_err(|e| CliError::usage(format!("cannot open {name}: {e}")))?;
-        let src = BufReader::new(file);
+        let from_stdin = self.log.as_os_str() == "-";
+        let name = if from_stdin {
+            "stdin".to_string()
+        } else {
+            self.log.display().to_string()
+        };
+        let src: Box<dyn BufRead> = if from_stdin {
+            Box::new(std::io::stdin().lock())
+        } else {
+            let file = std::fs::File::open(&self.log)
+                .map_err(|e| CliError::usage(format!("cannot open {name}: {e}")))?;
+            Box::new(BufReader::new(file))
+        };
         let log = match self.format {
             LogFormat::Csv => ImuReader::csv(src, opts)?.collect_log(&name),
             LogFormat::Kfgins => ImuReader::kf_gins(src, opts)?.collect_log(&name),
