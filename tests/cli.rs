@@ -1284,3 +1284,49 @@ fn dash_reads_the_log_from_stdin() {
     assert!(err.starts_with("taraz: stdin: "), "{err}");
     assert_eq!(err.lines().count(), 1, "{err}");
 }
+
+/// A filter far outside its NIS band is a misfit: the ADIS16405 fixture through the
+/// traditional aligner with the default 10 °/h gyro prior (the real bias is ≈ 1470 °/h)
+/// writes its report and JSON with `warnings` (code `nis-high`), calls nothing observable
+/// and exits 3; the proposed method on the same data fits and exits 0.
+#[test]
+fn a_misfit_filter_warns_and_exits_3() {
+    let log = "crates/taraz-imu/tests/data/adis16405-static-30s.csv";
+    let site = [
+        "--lat",
+        "51.08",
+        "--lon",
+        "-114.13",
+        "--height",
+        "1100",
+        "--auto-window",
+    ];
+    let out = taraz()
+        .args(["align", log])
+        .args(site)
+        .args(["--method", "traditional", "--json", "-"])
+        .output()
+        .unwrap();
+    assert_eq!(
+        out.status.code(),
+        Some(3),
+        "{}",
+        String::from_utf8_lossy(&out.stderr)
+    );
+    let j: Value = serde_json::from_slice(&out.stdout).unwrap();
+    let w = j["warnings"].as_array().unwrap();
+    assert!(w.iter().any(|w| w["code"] == "nis-high"), "{w:?}");
+    for c in ["roll", "pitch", "accel_bias_z"] {
+        assert_eq!(j["observability"][c]["observable"], false, "{c}");
+    }
+    assert!(String::from_utf8_lossy(&out.stderr).contains("does not fit"));
+    let out = taraz()
+        .args(["align", log])
+        .args(site)
+        .args(["--method", "proposed", "--json", "-"])
+        .output()
+        .unwrap();
+    assert_eq!(out.status.code(), Some(0));
+    let j: Value = serde_json::from_slice(&out.stdout).unwrap();
+    assert!(j["warnings"].as_array().unwrap().is_empty());
+}

@@ -354,6 +354,19 @@ pub fn run(args: &AlignArgs) -> Result<(), CliError> {
             println!("plot written to {}", p.display());
         }
     }
+    // exit 3 when a method ran but its filter does not fit the data
+    let misfit: Vec<&str> = outcomes
+        .iter()
+        .filter_map(|(m, r)| r.as_ref().ok().map(|r| (m, r)))
+        .filter(|(_, r)| r.warnings.iter().any(|w| w.code == "nis-high"))
+        .map(|(m, _)| m.name())
+        .collect();
+    if !misfit.is_empty() {
+        return Err(CliError::Misfit(format!(
+            "the model does not fit the data ({}): see the warnings",
+            misfit.join(", ")
+        )));
+    }
     Ok(())
 }
 

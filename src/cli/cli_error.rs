@@ -2,7 +2,8 @@
 //! progress bar. (Output files: [`super::outputs`].)
 //!
 //! Exit codes (conventional): 0 success, 2 bad input or usage (the message names the
-//! problem), 1 internal error.
+//! problem), 1 internal error, 3 ran but the model does not fit the data (the report and
+//! outputs are written, with their warnings).
 
 use std::io::{self, IsTerminal};
 use std::path::Path;
@@ -18,6 +19,9 @@ pub enum CliError {
     Usage(String),
     /// Internal failure (exit code 1).
     Internal(String),
+    /// The command ran and wrote its report, but the model does not fit the data
+    /// (exit code 3; the warnings are in the report).
+    Misfit(String),
 }
 
 impl CliError {
@@ -36,13 +40,14 @@ impl CliError {
         match self {
             CliError::Usage(_) => 2,
             CliError::Internal(_) => 1,
+            CliError::Misfit(_) => 3,
         }
     }
 
     /// The one-line message.
     pub fn message(&self) -> &str {
         match self {
-            CliError::Usage(m) | CliError::Internal(m) => m,
+            CliError::Usage(m) | CliError::Internal(m) | CliError::Misfit(m) => m,
         }
     }
 
@@ -51,6 +56,7 @@ impl CliError {
         match self {
             CliError::Usage(m) => CliError::Usage(format!("{ctx}: {m}")),
             CliError::Internal(m) => CliError::Internal(format!("{ctx}: {m}")),
+            CliError::Misfit(m) => CliError::Misfit(format!("{ctx}: {m}")),
         }
     }
 }
