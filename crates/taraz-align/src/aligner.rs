@@ -10,6 +10,7 @@ use crate::inertial::{InertialAligner, InertialSolver};
 use crate::proposed::ProposedAligner;
 use crate::result::AlignResult;
 use crate::traditional::TraditionalAligner;
+use crate::two_position::TwoPositionAligner;
 
 /// Where a fine aligner starts: C_b^n at the first sample and the covariance of the
 /// start's *white-noise* error (ε, NED, rad²) — the part not explained by the sensor
@@ -67,22 +68,28 @@ pub enum Method {
     /// Moving-base fine alignment: the inertial-frame coarse start, then the 15-state
     /// error-state EKF of eq. 16 linearised along the swaying attitude.
     Inertial,
+    /// Two- (multi-) position alignment: static positions joined by turns about the
+    /// vertical, solved from the positions' means (the east gyro and horizontal
+    /// accelerometer biases become observable). Takes the whole log, turns included.
+    TwoPosition,
 }
 
 impl Method {
     /// Every method, in output order.
-    pub const ALL: [Method; 5] = [
+    pub const ALL: [Method; 6] = [
         Method::Coarse,
         Method::Traditional,
         Method::Proposed,
         Method::InertialCoarse,
         Method::Inertial,
+        Method::TwoPosition,
     ];
 
     /// The static methods (the paper's set-up: the body at rest).
     pub const STATIC: [Method; 3] = [Method::Coarse, Method::Traditional, Method::Proposed];
 
-    /// Short name used in outputs: `coarse`, `traditional` or `proposed`.
+    /// Short name used in outputs: `coarse`, `traditional`, `proposed`, `inertial-coarse`,
+    /// `inertial` or `two-position`.
     pub fn name(&self) -> &'static str {
         match self {
             Method::Coarse => "coarse",
@@ -90,6 +97,7 @@ impl Method {
             Method::Proposed => "proposed",
             Method::InertialCoarse => "inertial-coarse",
             Method::Inertial => "inertial",
+            Method::TwoPosition => "two-position",
         }
     }
 
@@ -98,17 +106,22 @@ impl Method {
         Self::ALL.into_iter().find(|m| m.name() == name)
     }
 
-    /// Whether the method is built for a moving (swaying, vibrating) base; the static
-    /// refusal of moving logs does not apply to it.
+    /// Whether the method is built for a moving (swaying, vibrating) base or, like the
+    /// two-position method, takes a log with motion in it; the static refusal of moving
+    /// logs does not apply to it.
     pub fn moving_base(&self) -> bool {
-        matches!(self, Method::InertialCoarse | Method::Inertial)
+        matches!(
+            self,
+            Method::InertialCoarse | Method::Inertial | Method::TwoPosition
+        )
     }
 
     /// The coarse method whose [`Aligner::start_attitude`] a fine method starts from in
     /// the unknown-attitude mode (`None` for the coarse methods themselves).
     pub fn start_method(&self) -> Option<Method> {
         match self {
-            Method::Coarse | Method::InertialCoarse => None,
+            // the two-position method finds its positions and its start itself
+            Method::Coarse | Method::InertialCoarse | Method::TwoPosition => None,
             Method::Traditional | Method::Proposed => Some(Method::Coarse),
             Method::Inertial => Some(Method::InertialCoarse),
         }
@@ -139,6 +152,7 @@ impl Method {
                 Box::new(InertialAligner::new(cfg, InertialSolver::default())?)
             }
             Method::Inertial => Box::new(TraditionalAligner::moving_base(cfg, start)?),
+            Method::TwoPosition => Box::new(TwoPositionAligner::new(cfg)?),
         })
     }
 }

@@ -44,6 +44,7 @@ pub mod report;
 pub mod result;
 mod rot;
 pub mod traditional;
+pub mod two_position;
 
 pub use aligner::{Aligner, Method, Start};
 pub use coarse::{coarse_align, printed_matrix, CoarseAligner, CoarseMethod, CoarseSolution};
@@ -54,6 +55,7 @@ pub use inertial::{InertialAligner, InertialSolver};
 pub use proposed::ProposedAligner;
 pub use result::{AlignResult, AttitudeEstimate, Diagnostics, HistoryRow, Observability};
 pub use traditional::TraditionalAligner;
+pub use two_position::{TwoPositionAligner, TwoPositionSolution};
 
 use std::borrow::Borrow;
 
