@@ -8,44 +8,49 @@
 //! means separate them: for a 180° turn the half-sum of the (transported) gyro means is
 //! the Earth rate (heading) and the half-difference the horizontal bias.
 //!
-//! **Model.** `taraz_imu::detect::detect_static` finds the quiet spans; every span of at
-//! least `min_duration` (trimmed by [`EDGE_TRIM_S`] at both ends) is a position k with
-//! means ω̄_k, f̄_k over T_k seconds. With C_k = C_b^n at position k,
+//! **Model.** `taraz_imu::detect::detect_static` finds the quiet spans; spans of at least
+//! `min_duration` (trimmed by [`EDGE_TRIM_S`] on the sides that do not touch the ends of
+//! the log) are positions, and the first and the last of them are used (one span: the
+//! static solution). Position k has means ω̄_k, f̄_k over T_k seconds; with C_k = C_b^n,
 //!
 //! ```text
 //! ω̄_k = C_kᵀ ω_ie^n + b_g + w_k,   f̄_k = −C_kᵀ g^n + b_a + v_k,
 //! cov w_k = ARW²/T_k,  cov v_k = VRW²/T_k   (per axis)
-//! C_k = E_kᵀ C_1 Q_k(b_g),   E_k = exp([ω_ie^n×] Δt_k)   (nav frame turning with the Earth)
+//! C_2 = exp([n×]) Eᵀ C_1 Q(b_g),   E = exp([ω_ie^n×] Δt)   (nav frame turning with the Earth)
 //! ```
 //!
-//! where Q_k = C_{b_k}^{b_1} is the gyros' integral (bias-compensated, two-sample coning)
-//! from the end of position 1 to the start of position k and Δt_k that interval. The
-//! unknowns are p = (ε_1, δb_a, δb_g) about the current estimate (C_1 = exp([ε_1×]) Ĉ_1,
-//! b = b̂ + δb); the attitude error of position k is ε_k = E_kᵀ ε_1 − Ĉ_k M_k δb_g with
-//! M_k = ∫ C_{b(t)}^{b_k} dt over the transport (the gyro bias during the turn rotates
-//! position k; 1 °/h over a 20-s turn moves the predicted specific force by ≈ 100 µg, so
-//! it is modelled, not neglected). Linearised,
+//! where Q = C_{b_2}^{b_1} is the gyros' integral (bias-compensated, two-sample coning)
+//! from the end of position 1 to the start of position 2, Δt that interval, and n the
+//! rotation error the gyro white noise leaves in Q, a nuisance parameter with prior
+//! covariance ∫ C_b^n diag(ARW²) C_n^b dt (ARW² Δt I: 0.03 °/√h over 23 s is 4·10⁻⁵ rad,
+//! ten times the level σ one position's accelerometer means give, so it, not the
+//! accelerometer noise, sets the horizontal accelerometer-bias σ: ≈ 20 µg here). The
+//! parameters are p = (ε_1, δb_a, δb_g, n) about the current estimate (C_1 = exp([ε_1×])
+//! Ĉ_1, b = b̂ + δb). The attitude error of position 2 is ε_2 = Eᵀ ε_1 − Ĉ_2 M δb_g + n
+//! with M = ∫ C_{b(t)}^{b_2} dt over the transport (the gyro bias during the turn rotates
+//! position 2; Q is re-integrated with b̂_g at every iteration). Linearised,
 //!
 //! ```text
-//! ∂ω̄_k/∂p = Ĉ_kᵀ [ω_ie^n×] S_k + [0 0 I],   ∂f̄_k/∂p = −Ĉ_kᵀ [g^n×] S_k + [0 I 0],
-//! S_k = ∂ε_k/∂p = [E_kᵀ, 0, −Ĉ_k M_k]
+//! ∂ω̄_k/∂p = Ĉ_kᵀ [ω_ie^n×] S_k + [0 0 I 0],   ∂f̄_k/∂p = −Ĉ_kᵀ [g^n×] S_k + [0 I 0 0],
+//! S_1 = [I 0 0 0],   S_2 = ∂ε_2/∂p = [Eᵀ, 0, −Ĉ_2 M, I]
 //! ```
 //!
-//! The maximum a-posteriori solution with the bias priors (zero mean, σ from
-//! [`crate::Priors`]; in the known-attitude mode also the reference as a prior on C_1) is
-//! found by Gauss–Newton from the coarse (TRIAD) solution of position 1; its covariance is
-//! the inverse information `Λ⁻¹`, `Λ = Σ H_kᵀ W_k H_k + P₀⁻¹`. With one position the
-//! model degrades to the static one: the heading σ is the floor σ_bg/(Ω cos L) from the
+//! The maximum a-posteriori solution with the priors (biases zero-mean with σ from
+//! [`crate::Priors`], n as above; in the known-attitude mode also the reference as a prior
+//! on C_1) is found by Gauss–Newton from the coarse (TRIAD) solution of position 1; its
+//! covariance is the inverse information `Λ⁻¹`, `Λ = Σ H_kᵀ W_k H_k + P₀⁻¹`. With one
+//! position the model is the static one: the heading σ is the floor σ_bg/(Ω cos L) of the
 //! prior and the horizontal biases come out flagged unobservable.
 //!
-//! **Result.** The attitude at the *last* sample (position K transported to the end by
-//! the gyros, covariance through ε_end = E_endᵀ ε_K − Ĉ_end M_end δb_g), the biases with
-//! their covariance and the posterior/prior observability flags. The diagnostics count
-//! the positions as updates; `nis_mean` is the measurement χ² at the solution per
-//! position (dof 6; its expectation is below 6 because 9 parameters were fitted).
+//! **Result.** The attitude at the *last* sample (position 2 transported to the end by
+//! the gyros; ε_end = E_endᵀ ε_2 − Ĉ_end M_end δb_g + n_end), the biases with their
+//! covariance and the posterior/prior observability flags. The diagnostics count the
+//! positions as updates; `nis_mean` is the measurement χ² at the solution per position
+//! (dof 6; its expectation is below 6 because the parameters were fitted to the data).
 //!
-//! Not modelled: scale factor and misalignment errors (a turn multiplies them by the turn
-//! rate), noise of the transport (ARW over the turn: 0.03 °/√h over 20 s is 0.002°).
+//! Not modelled: scale-factor and misalignment errors (a turn multiplies them by the
+//! turn rate: 100 ppm of scale on a 180° turn is 3·10⁻⁴ rad of heading), positions beyond
+//! the first and the last (their transports would share samples with the means).
 
 use nalgebra::{Matrix3, SMatrix, SVector, UnitQuaternion, Vector3};
 use taraz_imu::detect::{detect_static, DetectorOptions};
@@ -60,8 +65,9 @@ use crate::error::AlignError;
 use crate::result::{observability_flags, AlignResult, AttitudeEstimate, Diagnostics};
 use crate::rot::skew;
 
-/// Seconds dropped at both ends of every quiet span (the detector's 1-s windows may reach
-/// into the smooth start of a turn, whose angle grows like t³).
+/// Seconds dropped at the inner ends of every quiet span: a safeguard in case the
+/// detector's 1-s windows reach into the smooth start of a turn (angle ∝ t³). In the
+/// tests the detector alone already stops short of the turns (a zero trim passes too).
 pub const EDGE_TRIM_S: f64 = 1.0;
 /// Gauss–Newton iterations at most.
 const MAX_ITERATIONS: usize = 30;
@@ -155,7 +161,7 @@ pub struct TwoPositionSolution {
     pub cov_end: Matrix3<f64>,
     /// [b_a; b_g] (body, SI).
     pub bias: SVector<f64, 6>,
-    /// Posterior covariance of (ε_1, b_a, b_g).
+    /// Posterior covariance of (ε_1, b_a, b_g) (the transport noise n marginalised).
     pub cov: Mat9,
     /// Measurement χ² at the solution (6 per position).
     pub chi2: f64,
@@ -176,7 +182,8 @@ impl TwoPositionAligner {
     }
 
     /// The static positions of the samples pushed so far: quiet spans of the static
-    /// detector at least `min_duration` long after trimming [`EDGE_TRIM_S`] at both ends.
+    /// detector at least `min_duration` long after trimming [`EDGE_TRIM_S`] at the ends
+    /// that do not touch the ends of the log.
     pub fn positions(&self) -> Result<Vec<Position>, AlignError> {
         self.checker.require(self.cfg.min_duration)?;
         let s = &self.samples;
@@ -432,5 +439,49 @@ impl Aligner for TwoPositionAligner {
                 span_start: 0.0,
             },
         })
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    /// M = ∫ C_{b(t)}^{b(end)} dt is the transport's sensitivity to the gyro bias:
+    /// Q(b + δ) = Q(b) exp(−[M δ×]) to first order. Checked by finite differences on a
+    /// 20-s turn of 180° about a tilted axis plus a constant rate (δ = 1 °/h: the
+    /// second-order remainder is ~|M δ|² ≈ 1e-8 rad against |M δ| ≈ 1e-4 rad).
+    #[test]
+    fn bias_sensitivity_of_the_transport() {
+        let dt = 0.01;
+        let axis = Vector3::new(0.1, -0.05, 1.0).normalize();
+        let samples: Vec<ImuSample> = (0..2001)
+            .map(|k| {
+                let u = k as f64 / 2000.0;
+                let rate =
+                    std::f64::consts::PI / 20.0 * (1.0 - (2.0 * std::f64::consts::PI * u).cos());
+                ImuSample {
+                    t: k as f64 * dt,
+                    gyro: axis * rate + Vector3::new(3e-5, -2e-5, 4e-5),
+                    accel: Vector3::new(0.0, 0.0, -9.8),
+                }
+            })
+            .collect();
+        let b = Vector3::new(1e-6, -2e-6, 5e-7);
+        let a2 = Matrix3::identity() * 1e-12;
+        let base = transport(&samples, 1, samples.len(), &b, &a2);
+        assert!((base.dt - 20.0).abs() < 1e-9);
+        for i in 0..3 {
+            let mut d = Vector3::zeros();
+            d[i] = 4.85e-6; // 1 °/h
+            let moved = transport(&samples, 1, samples.len(), &(b + d), &a2);
+            let got = so3_log(&(base.q.transpose() * moved.q)).unwrap();
+            let want = -(base.m * d);
+            assert!(
+                (got - want).norm() < 1e-3 * want.norm(),
+                "axis {i}: {got:?} vs {want:?}"
+            );
+        }
+        // the ARW covariance of a rotation-invariant (isotropic) density is ARW² Δt I
+        assert!((base.noise - Matrix3::identity() * 20e-12).norm() < 1e-20);
     }
 }
