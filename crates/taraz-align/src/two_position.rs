@@ -23,7 +23,7 @@
 //! from the end of position 1 to the start of position 2, Δt that interval, and n the
 //! rotation error the gyro white noise leaves in Q, a nuisance parameter with prior
 //! covariance ∫ C_b^n diag(ARW²) C_n^b dt (ARW² Δt I: 0.03 °/√h over 23 s is 4·10⁻⁵ rad,
-//! ten times the level σ one position's accelerometer means give, so it, not the
+//! eight times the level σ one position's accelerometer means give, so it, not the
 //! accelerometer noise, sets the horizontal accelerometer-bias σ: ≈ 20 µg here). The
 //! parameters are p = (ε_1, δb_a, δb_g, n) about the current estimate (C_1 = exp([ε_1×])
 //! Ĉ_1, b = b̂ + δb). The attitude error of position 2 is ε_2 = Eᵀ ε_1 − Ĉ_2 M δb_g + n

@@ -209,3 +209,40 @@ fn nees_over_seeds() {
     assert!((1.53..4.47).contains(&att), "attitude NEES {att}");
     assert!((3.92..8.08).contains(&bias), "bias NEES {bias}");
 }
+
+/// Known-attitude mode: the reference (the true attitude of position 1, stated σ 0.01°)
+/// is a prior on C_1. With one position it carries the heading: σ below the reference σ
+/// (the heading is now fixed, so the east gyro bias becomes observable through it), error
+/// within 3σ.
+#[test]
+fn known_attitude_reference_fixes_one_position() {
+    let (s, run, mut cfg) = two_positions(22);
+    let sigma = 0.01 * DEG;
+    cfg.mode = Mode::KnownAttitude {
+        reference: s.attitude_at(1.0).c_b_n(),
+        sigma,
+    };
+    let first: Vec<_> = run
+        .log
+        .samples
+        .iter()
+        .filter(|x| x.t <= STATIC_S + 1e-9)
+        .copied()
+        .collect();
+    let r = align(first.iter(), &cfg, Method::TwoPosition).unwrap();
+    let truth = s.attitude_at(first.last().unwrap().t);
+    let e = r.attitude.error_against(&truth);
+    let sig = r.attitude.sigma();
+    assert!(sig[2] <= sigma * 1.0001, "heading σ {:.4}°", sig[2] / DEG);
+    assert!(
+        e[2].abs() < 3.0 * sig[2],
+        "heading error {:.4}°",
+        e[2] / DEG
+    );
+    let bs = r.bias_sigma();
+    let tg = run.turn_on.gyro_bias;
+    for i in 0..3 {
+        assert!(r.observability[3 + i].observable, "gyro {i}");
+        assert!((r.gyro_bias[i] - tg[i]).abs() < 3.0 * bs[3 + i], "gyro {i}");
+    }
+}
