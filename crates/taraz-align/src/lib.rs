@@ -44,6 +44,7 @@ pub mod report;
 pub mod result;
 mod rot;
 pub mod traditional;
+pub mod two_position;
 
 pub use aligner::{Aligner, Method, Start};
 pub use coarse::{coarse_align, printed_matrix, CoarseAligner, CoarseMethod, CoarseSolution};
@@ -57,6 +58,7 @@ pub use result::{
     Observability,
 };
 pub use traditional::TraditionalAligner;
+pub use two_position::{TwoPositionAligner, TwoPositionSolution};
 
 use std::borrow::Borrow;
 
