@@ -437,6 +437,18 @@ impl Aligner for TwoPositionAligner {
                 duration: self.checker.duration(),
                 input_static: None,
                 span_start: 0.0,
+                consistency: crate::result::Consistency {
+                    nis_band: {
+                        let dof = (6 * k.max(1)) as f64;
+                        let q = |p: f64| {
+                            taraz_filter::chi2_quantile(p, dof)
+                                .map_or(f64::NAN, |x| x / k.max(1) as f64)
+                        };
+                        (q(0.0005), q(0.9995))
+                    },
+                    whiteness_lag1: 0.0,
+                    innovation_pairs: 0,
+                },
             },
         })
     }
