@@ -1285,10 +1285,11 @@ fn dash_reads_the_log_from_stdin() {
     assert_eq!(err.lines().count(), 1, "{err}");
 }
 
-/// A filter far outside its NIS band is a misfit: the ADIS16405 fixture through the
-/// traditional aligner with the default 10 °/h gyro prior (the real bias is ≈ 1470 °/h)
-/// writes its report and JSON with `warnings` (code `nis-high`), calls nothing observable
-/// and exits 3; the proposed method on the same data fits and exits 0.
+/// A filter far outside its NIS band is a misfit: the ADIS16405 fixture (white noise
+/// ≈ 2.5 °/√h, 0.2–0.3 m/s/√h) through the traditional aligner told ARW 0.02 °/√h and
+/// VRW 0.002 m/s/√h writes its report and JSON with `warnings` (code `nis-high`), calls
+/// nothing observable and exits 3; with the noise from the data (the default) it fits and
+/// exits 0 — its bias priors raised to what the data shows (gyro ≥ |ω̄| − Ω).
 #[test]
 fn a_misfit_filter_warns_and_exits_3() {
     let log = "crates/taraz-imu/tests/data/adis16405-static-30s.csv";
@@ -1304,7 +1305,8 @@ fn a_misfit_filter_warns_and_exits_3() {
     let out = taraz()
         .args(["align", log])
         .args(site)
-        .args(["--method", "traditional", "--json", "-"])
+        .args(["--method", "traditional", "--arw", "0.02", "--vrw", "0.002"])
+        .args(["--json", "-"])
         .output()
         .unwrap();
     assert_eq!(
@@ -1323,10 +1325,11 @@ fn a_misfit_filter_warns_and_exits_3() {
     let out = taraz()
         .args(["align", log])
         .args(site)
-        .args(["--method", "proposed", "--json", "-"])
+        .args(["--method", "traditional", "--json", "-"])
         .output()
         .unwrap();
     assert_eq!(out.status.code(), Some(0));
     let j: Value = serde_json::from_slice(&out.stdout).unwrap();
     assert!(j["warnings"].as_array().unwrap().is_empty());
+    assert!(j["settings"]["prior_gyro_bias_deg_h"].as_f64().unwrap() > 1000.0);
 }

@@ -245,6 +245,7 @@ pub fn config_for_log(
     };
     let mut config = AlignConfig::new(position, mode, noise);
     config.priors = priors_for(grade, opts.prior_accel_bias, opts.prior_gyro_bias)?;
+    raise_priors_to_data(&mut config, log);
     config.record_history = opts.record_history;
     timing_for(1.0 / log.dt)?.apply(&mut config);
     config.validate()?;
@@ -253,6 +254,30 @@ pub fn config_for_log(
         seen,
         origin,
     })
+}
+
+/// Bias priors never below what the data shows. At rest a gyro axis reads its bias plus
+/// a projection of the Earth rate (|·| ≤ Ω), so `|b_g,i| ≥ |ω̄_i| − Ω`; the accelerometers
+/// read gravity, so the bias norm is at least `| |f̄| − g |`. A prior σ below these lower
+/// bounds claims a sensor better than the log proves (on the ADIS16405 fixture the default
+/// 10 °/h against a ≈ 1470 °/h bias made the traditional aligner's NIS 166 on 6 dof).
+pub fn raise_priors_to_data(cfg: &mut AlignConfig, log: &ImuLog) {
+    let (Some(w), Some(f)) = (log.mean_gyro(), log.mean_accel()) else {
+        return;
+    };
+    let omega = cfg.earth.omega_ie;
+    let g = cfg.earth.gravity(cfg.position.lat, cfg.position.height);
+    let gyro_floor = w
+        .iter()
+        .map(|x| (x.abs() - omega).max(0.0))
+        .fold(0.0, f64::max);
+    let accel_floor = (f.norm() - g).abs();
+    if gyro_floor.is_finite() && gyro_floor > cfg.priors.gyro_bias {
+        cfg.priors.gyro_bias = gyro_floor;
+    }
+    if accel_floor.is_finite() && accel_floor > cfg.priors.accel_bias {
+        cfg.priors.accel_bias = accel_floor;
+    }
 }
 
 /// The span of a log the static detector accepts (sample indices `first..end`).

@@ -359,3 +359,50 @@ fn method_names_and_auto() {
     let e = methods_for("bogus", &log).unwrap_err().to_string();
     assert!(e.contains("inertial") && e.contains("auto"), "{e}");
 }
+
+/// Bias priors are raised to what the data shows: a 0.4 °/s gyro bias on x (MEMS-like)
+/// and a 1.5 % scale error on the vertical accelerometer lift the 10 °/h / 2 mg defaults
+/// to at least |ω̄_x| − Ω and | |f̄| − g |; a log within the priors keeps them.
+#[test]
+fn priors_are_never_below_what_the_data_shows() {
+    use taraz_align::policy::raise_priors_to_data;
+    use taraz_align::AlignConfig;
+    let mut spec = ImuErrorSpec::white_noise(0.05, 0.05);
+    spec.gyro.bias = Vector3::new(0.4 * DEG, 0.0, 0.0);
+    spec.accel.scale_factor = Vector3::new(0.0, 0.0, 0.015);
+    let log = Scenario::new(site(), Attitude::identity(), 20.0, 100.0, spec, 2)
+        .run()
+        .unwrap();
+    let noise =
+        taraz_align::config::white_noise(0.05 * DEG_PER_SQRT_H, 0.05 * MPS_PER_SQRT_H).unwrap();
+    let mut cfg = AlignConfig::new(site(), Mode::UnknownAttitude, noise);
+    assert_eq!(cfg.priors, Priors::default());
+    raise_priors_to_data(&mut cfg, &log);
+    let omega = cfg.earth.omega_ie;
+    assert!(
+        cfg.priors.gyro_bias >= 0.4 * DEG - omega - 1e-5,
+        "{}",
+        cfg.priors.gyro_bias
+    );
+    assert!(cfg.priors.gyro_bias <= 0.4 * DEG + 1e-5);
+    let g = cfg.earth.gravity(site().lat, site().height);
+    assert!(
+        (cfg.priors.accel_bias - 0.015 * g).abs() < 0.001 * g,
+        "{}",
+        cfg.priors.accel_bias
+    );
+    // a quiet tactical log keeps the defaults
+    let quiet = Scenario::new(
+        site(),
+        Attitude::identity(),
+        20.0,
+        100.0,
+        ImuErrorSpec::white_noise(0.05, 0.05),
+        3,
+    )
+    .run()
+    .unwrap();
+    let mut cfg2 = AlignConfig::new(site(), Mode::UnknownAttitude, noise);
+    raise_priors_to_data(&mut cfg2, &quiet);
+    assert_eq!(cfg2.priors, Priors::default());
+}
