@@ -5,11 +5,9 @@ use nalgebra::{SMatrix, SVector};
 
 use crate::discretize::DiscreteModel;
 use crate::error::{check_finite, Result};
-use crate::gaussian::{symmetrize, Gaussian};
+use crate::gaussian::Gaussian;
 use crate::model::{LinearDiscrete, LinearMeasurement, MeasurementJacobian, ProcessJacobian};
-use crate::update::{
-    predict_discrete, update_with_innovation, UpdateOptions, UpdateReport, Updated,
-};
+use crate::update::{predict_discrete, update_with_innovation, UpdateOptions, Updated};
 
 /// Linear Kalman filter over [`LinearDiscrete`] / [`LinearMeasurement`] models.
 ///
@@ -233,8 +231,10 @@ pub trait ErrorMeasurement<T, const N: usize, const M: usize> {
 }
 
 /// Error-state ("feedback", indirect) filter: a nominal state `T` plus a Gaussian error
-/// `δx ~ 𝒩(δx̂, P)`; estimate the error, [`inject`](Self::inject) it into the nominal
-/// state and reset its mean to zero.
+/// `δx ~ 𝒩(δx̂, P)` (public field `error`); estimate the error, `inject` it into the
+/// nominal state and reset its mean to zero. It is the Joseph-form case of
+/// [`ErrorStateWith`](crate::ErrorStateWith) (one implementation of the steps for every
+/// covariance form).
 ///
 /// ```
 /// use nalgebra::{Matrix1, Matrix1x2, Matrix2, SVector, Vector1, Vector2};
@@ -261,124 +261,4 @@ pub trait ErrorMeasurement<T, const N: usize, const M: usize> {
 /// assert!((es.nominal.p - 0.5).abs() < 1e-5);
 /// assert_eq!(es.error.mean, Vector2::zeros());
 /// ```
-#[derive(Debug, Clone, PartialEq)]
-pub struct ErrorState<T, const N: usize> {
-    /// Nominal (full) state.
-    pub nominal: T,
-    /// Error-state estimate `𝒩(δx̂, P)`.
-    pub error: Gaussian<N>,
-}
-
-impl<T: Inject<N> + Clone, const N: usize> ErrorState<T, N> {
-    /// Starts with zero error mean and covariance `cov`.
-    pub fn new(nominal: T, cov: SMatrix<f64, N, N>) -> Result<Self> {
-        Ok(Self {
-            nominal,
-            error: Gaussian::new(SVector::zeros(), cov)?,
-        })
-    }
-
-    /// Replaces the nominal state by `nominal` (propagated by the caller over the step)
-    /// and propagates the error with `(Φ, Q_d)`.
-    pub fn predict(&self, nominal: T, step: &DiscreteModel<N>) -> Result<Self> {
-        Ok(Self {
-            nominal,
-            error: predict_discrete(&self.error, &step.phi, &step.qd, None)?,
-        })
-    }
-
-    /// Propagates the error with the model's hooks over an already discretised `step`
-    /// (mean `Φ δx` via [`ProcessJacobian::propagate_with`], covariance via
-    /// [`ProcessJacobian::propagate_covariance`]) and replaces the nominal state by
-    /// `nominal` (propagated by the caller).
-    pub fn predict_model<P, const W: usize, const U: usize>(
-        &self,
-        nominal: T,
-        model: &P,
-        u: &SVector<f64, U>,
-        dt: f64,
-        step: &DiscreteModel<N>,
-    ) -> Result<Self>
-    where
-        P: ProcessJacobian<N, W, U>,
-    {
-        Ok(Self {
-            nominal,
-            error: Ekf::default().predict_step(&self.error, model, u, dt, step)?,
-        })
-    }
-
-    /// Update with an [`ErrorMeasurement`] evaluated at the nominal state (see
-    /// [`Self::update`]).
-    pub fn update_with<Z, const M: usize>(
-        &self,
-        model: &Z,
-        options: &UpdateOptions,
-    ) -> Result<(Self, UpdateReport<M>)>
-    where
-        Z: ErrorMeasurement<T, N, M>,
-    {
-        let residual = model.residual(&self.nominal);
-        let h = model.jacobian(&self.nominal);
-        let r = model.noise(&self.nominal);
-        self.update(&residual, &h, &r, options)
-    }
-
-    /// Error-state update with the measurement `residual = z ⊖ ẑ(nominal)` written in the
-    /// error's sign convention (`residual ≈ H δx + v`). The innovation is
-    /// `residual − H δx̂`. The nominal state is not modified (see [`Self::inject`]).
-    pub fn update<const M: usize>(
-        &self,
-        residual: &SVector<f64, M>,
-        h: &SMatrix<f64, M, N>,
-        r: &SMatrix<f64, M, M>,
-        options: &UpdateOptions,
-    ) -> Result<(Self, UpdateReport<M>)> {
-        let nu = residual - h * self.error.mean;
-        let upd = update_with_innovation(&self.error, &nu, h, r, options)?;
-        Ok((
-            Self {
-                nominal: self.nominal.clone(),
-                error: upd.state,
-            },
-            upd.report,
-        ))
-    }
-
-    /// Injects the error mean into the nominal state and resets it to
-    /// [`Inject::retained`] (zero unless the nominal keeps some states in the filter);
-    /// covariance unchanged, i.e. reset Jacobian `I`.
-    pub fn inject(&self) -> Self {
-        let mut nominal = self.nominal.clone();
-        nominal.inject(&self.error.mean);
-        let mean = nominal.retained(&self.error.mean);
-        Self {
-            nominal,
-            error: Gaussian {
-                mean,
-                cov: self.error.cov,
-            },
-        }
-    }
-
-    /// As [`Self::inject`], with a reset Jacobian `Gᵣ`: `P ← Gᵣ P Gᵣᵀ` (for errors
-    /// defined in a frame that moves with the injection, e.g. attitude).
-    pub fn inject_with_reset(&self, reset: &SMatrix<f64, N, N>) -> Result<Self> {
-        check_finite(reset.as_slice(), "reset Jacobian")?;
-        let mut out = self.inject();
-        out.error.cov = symmetrize(&(reset * out.error.cov * reset.transpose()));
-        Ok(out)
-    }
-
-    /// [`Self::update`] followed by [`Self::inject`] when the update was applied.
-    pub fn update_and_inject<const M: usize>(
-        &self,
-        residual: &SVector<f64, M>,
-        h: &SMatrix<f64, M, N>,
-        r: &SMatrix<f64, M, M>,
-        options: &UpdateOptions,
-    ) -> Result<(Self, UpdateReport<M>)> {
-        let (s, report) = self.update(residual, h, r, options)?;
-        Ok((if report.is_applied() { s.inject() } else { s }, report))
-    }
-}
+pub type ErrorState<T, const N: usize> = crate::store::ErrorStateWith<T, N, Gaussian<N>>;

@@ -1,14 +1,14 @@
 //! Choosing the covariance representation of an error-state filter: the trait
 //! [`CovarianceStore`] (implemented by [`Gaussian`] = Joseph form, [`SqrtGaussian`],
 //! [`UdGaussian`] and the run-time selectable [`FormState`]) and the error-state filter
-//! [`ErrorStateWith`] generic over it. [`ErrorState`] is unchanged and converts both
-//! ways to `ErrorStateWith<T, N, Gaussian<N>>`.
+//! [`ErrorStateWith`] generic over it. [`ErrorState`](crate::ErrorState) is
+//! `ErrorStateWith<T, N, Gaussian<N>>`.
 
 use nalgebra::{SMatrix, SVector};
 
 use crate::discretize::DiscreteModel;
 use crate::error::{check_finite, Result};
-use crate::filters::{ErrorMeasurement, ErrorState, Inject};
+use crate::filters::{ErrorMeasurement, Inject};
 use crate::gaussian::{symmetrize, Gaussian};
 use crate::model::ProcessJacobian;
 use crate::sqrt::SqrtGaussian;
@@ -18,7 +18,7 @@ use crate::update::{update_with_innovation, UpdateOptions, UpdateReport};
 /// Which covariance representation a filter carries (for configuration files).
 #[derive(Debug, Clone, Copy, PartialEq, Eq, Default)]
 pub enum CovarianceForm {
-    /// `P` itself, Joseph-form update ([`Gaussian`]; the form of [`Ekf`](crate::Ekf) and [`ErrorState`]).
+    /// `P` itself, Joseph-form update ([`Gaussian`]; the form of [`Ekf`](crate::Ekf) and [`ErrorState`](crate::ErrorState)).
     #[default]
     Joseph,
     /// Lower-triangular factor `S`, `P = S Sᵀ` ([`SqrtGaussian`]).
@@ -306,10 +306,12 @@ impl<const N: usize> CovarianceStore<N> for FormState<N> {
     }
 }
 
-/// Error-state filter over any [`CovarianceStore`] `S`: the same steps as
-/// [`ErrorState`] (which stays the Joseph-form filter with public `Gaussian` error),
-/// with the covariance carried as `S`. `ErrorStateWith<T, N, FormState<N>>` selects the
-/// form at run time.
+/// Error-state filter over any [`CovarianceStore`] `S`: predict (mean `Φ δx̂`, covariance
+/// by the store — for [`Gaussian`] through the model's `propagate_covariance` hook),
+/// update with `ν = residual − H δx̂`, inject through the nominal's [`Inject`] and reset
+/// to [`Inject::retained`]. [`ErrorState`](crate::ErrorState) is the [`Gaussian`] (Joseph-form) case;
+/// `ErrorStateWith<T, N, FormState<N>>` selects the form at run time. Every step is pure:
+/// an error leaves `self` untouched.
 #[derive(Debug, Clone, PartialEq)]
 pub struct ErrorStateWith<T, const N: usize, S> {
     /// Nominal (full) state.
@@ -335,18 +337,22 @@ impl<T: Inject<N> + Clone, const N: usize, S: CovarianceStore<N>> ErrorStateWith
         }
     }
 
-    /// As [`ErrorState::predict`].
+    /// Replaces the nominal state by `nominal` (propagated by the caller over the step)
+    /// and propagates the error with `(Φ, Q_d)`: mean `Φ δx̂`, covariance `Φ P Φᵀ + Q_d`.
     pub fn predict(&self, nominal: T, step: &DiscreteModel<N>) -> Result<Self> {
         check_finite(step.phi.as_slice(), "Φ")?;
         let mean = step.phi * self.error.mean();
+        check_finite(mean.as_slice(), "predicted mean")?;
         let error = self
             .error
             .predict_cov(mean, step, &|p| crate::model::dense_covariance(p, step))?;
         Ok(Self { nominal, error })
     }
 
-    /// As [`ErrorState::predict_model`]: mean by the model's `propagate_with`, the
-    /// Joseph form's covariance by its `propagate_covariance` hook.
+    /// Propagates the error with the model's hooks over an already discretised `step`:
+    /// mean by `propagate_with`, the Joseph form's covariance by `propagate_covariance`
+    /// (the square-root and UD forms use `Φ`, `Q_d` themselves); the nominal becomes
+    /// `nominal`.
     pub fn predict_model<P, const W: usize, const U: usize>(
         &self,
         nominal: T,
@@ -367,7 +373,9 @@ impl<T: Inject<N> + Clone, const N: usize, S: CovarianceStore<N>> ErrorStateWith
         Ok(Self { nominal, error })
     }
 
-    /// As [`ErrorState::update`] (`ν = residual − H δx̂`).
+    /// Error-state update with `residual = z ⊖ ẑ(nominal)` in the error's sign convention
+    /// (`residual ≈ H δx + v`): innovation `residual − H δx̂`. The nominal is not modified
+    /// (see [`Self::inject`]).
     pub fn update<const M: usize>(
         &self,
         residual: &SVector<f64, M>,
@@ -387,7 +395,7 @@ impl<T: Inject<N> + Clone, const N: usize, S: CovarianceStore<N>> ErrorStateWith
         ))
     }
 
-    /// As [`ErrorState::update_with`].
+    /// Update with an [`ErrorMeasurement`] evaluated at the nominal state.
     pub fn update_with<Z, const M: usize>(
         &self,
         model: &Z,
@@ -402,7 +410,8 @@ impl<T: Inject<N> + Clone, const N: usize, S: CovarianceStore<N>> ErrorStateWith
         self.update(&residual, &h, &r, options)
     }
 
-    /// As [`ErrorState::inject`].
+    /// Injects the error mean into the nominal state and resets it to [`Inject::retained`]
+    /// (zero unless the nominal keeps some states in the filter); covariance unchanged.
     pub fn inject(&self) -> Self {
         let mut nominal = self.nominal.clone();
         let delta = self.error.mean();
@@ -414,7 +423,7 @@ impl<T: Inject<N> + Clone, const N: usize, S: CovarianceStore<N>> ErrorStateWith
         }
     }
 
-    /// As [`ErrorState::inject_with_reset`].
+    /// As [`Self::inject`], with a reset Jacobian `Gᵣ`: `P ← Gᵣ P Gᵣᵀ`.
     pub fn inject_with_reset(&self, reset: &SMatrix<f64, N, N>) -> Result<Self> {
         let out = self.inject();
         Ok(Self {
@@ -423,7 +432,7 @@ impl<T: Inject<N> + Clone, const N: usize, S: CovarianceStore<N>> ErrorStateWith
         })
     }
 
-    /// As [`ErrorState::update_and_inject`].
+    /// [`Self::update`] followed by [`Self::inject`] when the update was applied.
     pub fn update_and_inject<const M: usize>(
         &self,
         residual: &SVector<f64, M>,
@@ -433,23 +442,5 @@ impl<T: Inject<N> + Clone, const N: usize, S: CovarianceStore<N>> ErrorStateWith
     ) -> Result<(Self, UpdateReport<M>)> {
         let (s, report) = self.update(residual, h, r, options)?;
         Ok((if report.is_applied() { s.inject() } else { s }, report))
-    }
-}
-
-impl<T: Clone, const N: usize> From<ErrorState<T, N>> for ErrorStateWith<T, N, Gaussian<N>> {
-    fn from(e: ErrorState<T, N>) -> Self {
-        Self {
-            nominal: e.nominal,
-            error: e.error,
-        }
-    }
-}
-
-impl<T: Clone, const N: usize> From<ErrorStateWith<T, N, Gaussian<N>>> for ErrorState<T, N> {
-    fn from(e: ErrorStateWith<T, N, Gaussian<N>>) -> Self {
-        Self {
-            nominal: e.nominal,
-            error: e.error,
-        }
     }
 }

@@ -439,9 +439,9 @@ fn conversions_round_trip() {
     assert!(rel(&back.cov, &p) < tol);
     assert!((back.mean - x).norm() < tol * x.norm());
     let es = ErrorState::new(Zero, p).expect("es");
-    let w: ErrorStateWith<Zero, 6, Gaussian<6>> = es.clone().into();
-    let back: ErrorState<Zero, 6> = w.into();
-    assert_eq!(back, es);
+    // ErrorState is the Gaussian case of ErrorStateWith (the same type)
+    let w: ErrorStateWith<Zero, 6, Gaussian<6>> = es.clone();
+    assert_eq!(w, es);
 }
 
 /// `x ↦ x²` (scalar), for the unscented transform's exactness on a quadratic.
