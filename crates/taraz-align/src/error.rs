@@ -52,4 +52,19 @@ pub enum AlignError {
     /// The data cannot be aligned (e.g. no gravity, polar latitude).
     #[error("degenerate input: {0}")]
     Degenerate(String),
+    /// The log moves throughout: no quiet span to align on (what the gyros showed).
+    #[error("the log moves throughout: {what}; a static alignment needs a quiet span — a swaying or turning base needs the inertial method: --method inertial")]
+    MovingThroughout {
+        /// What was seen (rate amplitude, dominant period, quiet time).
+        what: String,
+    },
+    /// A sanity check found the data meaningless as given (units, axes, latitude,
+    /// attitude): a stable code and a sentence naming the fix.
+    #[error("{message} [{code}]")]
+    Implausible {
+        /// Stable identifier, e.g. `time-units`.
+        code: &'static str,
+        /// What was seen and what to do.
+        message: String,
+    },
 }

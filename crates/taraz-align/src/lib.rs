@@ -42,6 +42,7 @@ pub mod policy;
 pub mod proposed;
 pub mod report;
 pub mod result;
+pub mod sanity;
 mod rot;
 pub mod traditional;
 pub mod two_position;

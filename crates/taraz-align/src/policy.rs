@@ -8,7 +8,11 @@
 
 use taraz_earth::Geodetic;
 use taraz_imu::allan::{allan_deviation, AllanOptions};
-use taraz_imu::detect::{detect_static, DetectorOptions};
+use nalgebra::Vector3;
+use taraz_imu::detect::{
+    detect_static, merge_quiet, motion_summary, DetectorOptions, MergeOptions, QuietGroup,
+    StaticReport,
+};
 use taraz_imu::{Grade, ImuErrorSpec, ImuLog, SensorErrors};
 use taraz_sins::error_model::ImuNoise;
 
@@ -356,5 +360,197 @@ pub fn methods_for(name: &str, log: &ImuLog) -> Result<(Vec<Method>, String), Al
             "unknown method `{name}`: use one of {}, all, auto",
             Method::ALL.map(|m| m.name()).join(", ")
         ))),
+    }
+}
+
+/// The grade the data look like (see [`estimate_grade`]).
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct GradeEstimate {
+    /// The worse of [`Self::by_noise`] and [`Self::by_bias`].
+    pub grade: Grade,
+    /// The preset whose gyro white noise is nearest (log scale) to the data's.
+    pub by_noise: Grade,
+    /// The best preset whose gyro bias (5σ) covers the data's lower bound on the bias.
+    pub by_bias: Grade,
+    /// Gyro white-noise density seen (first differences, largest axis), rad/√s.
+    pub arw: f64,
+    /// Accelerometer white-noise density seen (the same), m/s/√s.
+    pub vrw: f64,
+    /// Lower bound on the gyro bias, max over the axes of |ω̄_i| − Ω, rad/s (≥ 0).
+    pub gyro_bias_floor: f64,
+    /// Lower bound on the accelerometer bias, | |f̄| − g |, m/s² (g at the equator,
+    /// sea level: the site is not known here).
+    pub accel_bias_floor: f64,
+}
+
+/// White-noise densities (gyro, accelerometer; largest axis) from first differences,
+/// Var(x_{k+1} − x_k) = 2σ², density σ·√dt: blind to smooth motion and to the biases.
+pub fn diff_density(log: &ImuLog) -> (f64, f64) {
+    let n = log.len().max(2) as f64 - 1.0;
+    let mut g = Vector3::zeros();
+    let mut a = Vector3::zeros();
+    for p in log.samples.windows(2) {
+        g += (p[1].gyro - p[0].gyro).map(|x| x * x);
+        a += (p[1].accel - p[0].accel).map(|x| x * x);
+    }
+    let d = |v: Vector3<f64>| (v.max() / (2.0 * n)).sqrt() * log.dt.sqrt();
+    (d(g), d(a))
+}
+
+/// The grade of the sensor from the data alone: its gyro white noise (nearest preset on a
+/// log scale: boundaries at the geometric means of neighbouring presets' ARW) and its
+/// bias size (the best preset whose 5σ gyro bias covers the lower bound |ω̄_i| − Ω less 3σ
+/// of the mean's white noise); the reported grade is the worse of the two. At rest only.
+pub fn estimate_grade(log: &ImuLog, earth: &taraz_earth::Earth) -> GradeEstimate {
+    let (arw, vrw) = diff_density(log);
+    let presets: Vec<(Grade, f64, f64)> = Grade::ALL
+        .iter()
+        .map(|&g| {
+            let s = g.spec();
+            (g, s.gyro.white, grade_bias_sigma(&s.gyro))
+        })
+        .collect();
+    let mut by_noise = presets[presets.len() - 1].0;
+    for w in presets.windows(2) {
+        if arw <= (w[0].1 * w[1].1).sqrt() {
+            by_noise = w[0].0;
+            break;
+        }
+    }
+    let omega = earth.omega_ie;
+    let (w, f) = (
+        log.mean_gyro().unwrap_or_default(),
+        log.mean_accel().unwrap_or_default(),
+    );
+    let gyro_bias_floor = w.iter().map(|x| (x.abs() - omega).max(0.0)).fold(0.0, f64::max);
+    let noise = arw / log.duration().max(1e-9).sqrt();
+    let by_bias = presets
+        .iter()
+        .find(|p| 5.0 * p.2 >= gyro_bias_floor - 3.0 * noise)
+        .map_or(presets[presets.len() - 1].0, |p| p.0);
+    let rank = |g: Grade| Grade::ALL.iter().position(|x| *x == g).unwrap_or(0);
+    let grade = if rank(by_bias) > rank(by_noise) {
+        by_bias
+    } else {
+        by_noise
+    };
+    GradeEstimate {
+        grade,
+        by_noise,
+        by_bias,
+        arw,
+        vrw,
+        gyro_bias_floor,
+        accel_bias_floor: (f.norm() - earth.gravity(0.0, 0.0)).abs(),
+    }
+}
+
+/// How the quiet span(s) of a log are chosen (see [`choose_span`]).
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct SpanOptions {
+    /// Shortest quiet span kept, s (`--min-quiet`).
+    pub min_quiet: f64,
+    /// Longest disturbed gap two spans are joined across, s.
+    pub max_gap: f64,
+}
+
+impl Default for SpanOptions {
+    fn default() -> Self {
+        let m = MergeOptions::default();
+        SpanOptions {
+            min_quiet: m.min_quiet,
+            max_gap: m.max_gap,
+        }
+    }
+}
+
+/// What the static detector found and which quiet span(s) to use.
+#[derive(Debug, Clone, PartialEq)]
+pub struct SpanChoice {
+    /// The detector's report (every quiet and disturbed interval, the thresholds).
+    pub report: StaticReport,
+    /// Quiet groups (spans joined across short bursts without an attitude change),
+    /// longest first; the first is the one to use.
+    pub groups: Vec<QuietGroup>,
+    /// True when the whole log is quiet.
+    pub whole: bool,
+}
+
+/// A sentence of what the gyros did (rate amplitude, dominant period, steady rate) and
+/// how much of the log was quiet.
+pub fn describe_motion(log: &ImuLog, report: &StaticReport) -> String {
+    let quiet = report.quiet_fraction(log.len()) * log.duration();
+    let mut s = match motion_summary(log) {
+        Some(m) => {
+            let period = m
+                .dominant_period
+                .map_or("no dominant period".to_string(), |p| {
+                    format!("dominant period {p:.1} s")
+                });
+            format!(
+                "the gyros swing by ±{:.3} °/s on body {} ({period}; mean rate {:.3} °/s)",
+                m.rate_amplitude / taraz_imu::units::DEG,
+                ["x", "y", "z"][m.axis],
+                m.mean_rate / taraz_imu::units::DEG
+            )
+        }
+        None => "too few samples to describe".to_string(),
+    };
+    s.push_str(&format!(
+        ", {} disturbed interval(s), {quiet:.1} s of {:.1} s quiet",
+        report.disturbed.len(),
+        log.duration()
+    ));
+    s
+}
+
+/// Runs the static detector (thresholds from the data) and groups its quiet spans
+/// ([`merge_quiet`]: spans shorter than `min_quiet` dropped, neighbours joined across
+/// bursts of at most `max_gap` when the attitude did not change). A log with no quiet
+/// span of `min_quiet` seconds is refused with [`AlignError::MovingThroughout`], saying
+/// what the gyros showed.
+pub fn choose_span(log: &ImuLog, opts: &SpanOptions) -> Result<SpanChoice, AlignError> {
+    let report = detect_static(log, &DetectorOptions::default()).map_err(imu_err)?;
+    let whole = report.is_static();
+    let merge = MergeOptions {
+        min_quiet: opts.min_quiet,
+        max_gap: opts.max_gap,
+        ..MergeOptions::default()
+    };
+    let groups = if whole {
+        merge_quiet(log, &report, &MergeOptions { min_quiet: 0.0, ..merge }).map_err(imu_err)?
+    } else {
+        merge_quiet(log, &report, &merge).map_err(imu_err)?
+    };
+    if groups.is_empty() {
+        return Err(AlignError::MovingThroughout {
+            what: format!(
+                "no quiet span of {} s or more: {}",
+                opts.min_quiet,
+                describe_motion(log, &report)
+            ),
+        });
+    }
+    Ok(SpanChoice {
+        report,
+        groups,
+        whole,
+    })
+}
+
+/// The refusal of a disturbed log under [`MotionPolicy::Refuse`]: when less than half of
+/// it is quiet, [`AlignError::MovingThroughout`] describing the motion, else
+/// [`AlignError::Moving`] naming the first disturbed interval.
+pub fn refusal(log: &ImuLog, report: &StaticReport) -> Option<AlignError> {
+    let first = report.disturbed.first()?;
+    if report.quiet_fraction(log.len()) < 0.5 {
+        Some(AlignError::MovingThroughout {
+            what: describe_motion(log, report),
+        })
+    } else {
+        Some(AlignError::Moving {
+            start: first.start,
+            end: first.stop,
+        })
     }
 }

@@ -393,6 +393,254 @@ pub fn detect_static(log: &ImuLog, opts: &DetectorOptions) -> Result<StaticRepor
     })
 }
 
+/// What the gyros did over a log, for messages about motion (SI).
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct MotionSummary {
+    /// Peak rate of the motion on the strongest body axis, rad/s: √2 × the RMS of the
+    /// gyro minus its mean, after 0.1-s block averaging (the peak of an equivalent sine).
+    pub rate_amplitude: f64,
+    /// Body axis (0..3) of [`Self::rate_amplitude`].
+    pub axis: usize,
+    /// Dominant period on that axis, s: twice the mean time between alternate crossings
+    /// of ±RMS/2 (hysteresis against noise); `None` with fewer than two crossings.
+    pub dominant_period: Option<f64>,
+    /// |mean ω| over the log, rad/s (a steady turn shows here, not in the amplitude).
+    pub mean_rate: f64,
+}
+
+/// Summarises the gyro motion of a log (see [`MotionSummary`]); `None` for fewer than
+/// two samples or a bad interval.
+pub fn motion_summary(log: &ImuLog) -> Option<MotionSummary> {
+    let dt = log.dt;
+    if log.len() < 2 || !(dt.is_finite() && dt > 0.0) {
+        return None;
+    }
+    let mean = log.mean_gyro()?;
+    let m = ((0.1 / dt).round() as usize).clamp(1, log.len());
+    let blocks: Vec<Vector3<f64>> = log
+        .samples
+        .chunks_exact(m)
+        .map(|c| c.iter().map(|s| s.gyro - mean).sum::<Vector3<f64>>() / m as f64)
+        .collect();
+    let n = blocks.len().max(1) as f64;
+    let rms = Vector3::from_fn(|i, _| (blocks.iter().map(|b| b[i] * b[i]).sum::<f64>() / n).sqrt());
+    let axis = rms.imax();
+    let h = 0.5 * rms[axis];
+    let mut state = 0i8;
+    let mut crossings: Vec<f64> = Vec::new();
+    for (j, b) in blocks.iter().enumerate() {
+        let s = if b[axis] > h {
+            1
+        } else if b[axis] < -h {
+            -1
+        } else {
+            0
+        };
+        if s != 0 && s != state {
+            if state != 0 {
+                crossings.push(j as f64 * m as f64 * dt);
+            }
+            state = s;
+        }
+    }
+    let dominant_period = (crossings.len() >= 2).then(|| {
+        2.0 * (crossings[crossings.len() - 1] - crossings[0]) / (crossings.len() - 1) as f64
+    });
+    Some(MotionSummary {
+        rate_amplitude: std::f64::consts::SQRT_2 * rms[axis],
+        axis,
+        dominant_period,
+        mean_rate: mean.norm(),
+    })
+}
+
+/// Options of [`merge_quiet`].
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct MergeOptions {
+    /// Longest disturbed gap (s) two quiet spans may be joined across; default 10 s.
+    pub max_gap: f64,
+    /// Shortest quiet span (s) kept; shorter ones are dropped. Default 10 s.
+    pub min_quiet: f64,
+    /// False-alarm probability of the attitude-change tests; default 1e-6.
+    pub false_alarm: f64,
+    /// Extra factor (≥ 1) on the noise thresholds for non-white noise; default 2.
+    pub margin: f64,
+}
+
+impl Default for MergeOptions {
+    fn default() -> Self {
+        MergeOptions {
+            max_gap: 10.0,
+            min_quiet: 10.0,
+            false_alarm: 1e-6,
+            margin: 2.0,
+        }
+    }
+}
+
+/// How two quiet spans compare across the disturbed gap between them (rad).
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct AttitudeChange {
+    /// Angle between the two spans' mean specific-force directions (tilt change).
+    pub tilt: f64,
+    /// Its threshold from the accelerometer noise of the two means.
+    pub tilt_threshold: f64,
+    /// Angle of the rotation integrated over the gap from the gyros, the spans' mean rate
+    /// (bias and Earth rate) removed.
+    pub rotation: f64,
+    /// Its threshold from the gyro noise over the gap and of the removed mean.
+    pub rotation_threshold: f64,
+}
+
+impl AttitudeChange {
+    /// True when neither change exceeds its threshold.
+    pub fn unchanged(&self) -> bool {
+        self.tilt <= self.tilt_threshold && self.rotation <= self.rotation_threshold
+    }
+}
+
+/// Quiet spans used together: the spans and how each joins the previous one.
+#[derive(Debug, Clone, PartialEq)]
+pub struct QuietGroup {
+    /// The spans, in time order.
+    pub spans: Vec<Interval>,
+    /// Attitude change from span `k` to span `k + 1` (one fewer than the spans).
+    pub joins: Vec<AttitudeChange>,
+}
+
+impl QuietGroup {
+    /// Total quiet time (s).
+    pub fn duration(&self) -> f64 {
+        self.spans.iter().map(Interval::duration).sum()
+    }
+
+    /// Total quiet samples.
+    pub fn samples(&self) -> usize {
+        self.spans.iter().map(|s| s.end - s.first).sum()
+    }
+
+    /// The spans' samples joined into one log, re-stamped at the nominal interval from the
+    /// first span's start (valid at rest when the attitude did not change: the bursts are
+    /// cut out and the time they took is dropped).
+    pub fn joined_log(&self, log: &ImuLog) -> ImuLog {
+        let t0 = self.spans.first().map_or(0.0, |s| s.start);
+        let samples = self
+            .spans
+            .iter()
+            .flat_map(|s| log.samples[s.first..s.end].iter())
+            .enumerate()
+            .map(|(k, s)| crate::sample::ImuSample {
+                t: t0 + k as f64 * log.dt,
+                ..*s
+            })
+            .collect();
+        ImuLog {
+            samples,
+            dt: log.dt,
+            meta: log.meta.clone(),
+        }
+    }
+}
+
+/// Per-axis white-noise variances (gyro, accelerometer) of a sample range from first
+/// differences, Var(x_{k+1} − x_k) = 2σ² (mean over the axes).
+fn diff_noise(log: &ImuLog, first: usize, end: usize) -> (f64, f64) {
+    let w = &log.samples[first..end];
+    let k = (w.len().max(2) - 1) as f64;
+    let g = w.windows(2).map(|p| (p[1].gyro - p[0].gyro).norm_squared()).sum::<f64>();
+    let a = w.windows(2).map(|p| (p[1].accel - p[0].accel).norm_squared()).sum::<f64>();
+    (g / (6.0 * k), a / (6.0 * k))
+}
+
+fn mean_range(log: &ImuLog, first: usize, end: usize, gyro: bool) -> Vector3<f64> {
+    let w = &log.samples[first..end];
+    w.iter()
+        .map(|s| if gyro { s.gyro } else { s.accel })
+        .sum::<Vector3<f64>>()
+        / w.len().max(1) as f64
+}
+
+/// The attitude change between quiet spans `a` and `b` (a before b) of `log`: the tilt
+/// change of the mean specific force, and the rotation integrated over the samples
+/// between them (exact per-sample rotations of ω − ω̄, ω̄ the samples-weighted mean rate
+/// of the two spans). Thresholds: `k·margin·σ` with `k² = χ²` quantile at `false_alarm`
+/// (2 dof for the tilt, 3 for the rotation) and σ from the spans' first-difference noise:
+/// tilt σ = σ_f·√(1/n_a + 1/n_b)/|f̄|, rotation σ per axis = σ_ω·dt·√m ⊕ σ_ω·√(1/(n_a+n_b))·m·dt
+/// over the m gap samples.
+pub fn attitude_change(
+    log: &ImuLog,
+    a: &Interval,
+    b: &Interval,
+    false_alarm: f64,
+    margin: f64,
+) -> Result<AttitudeChange, ImuError> {
+    check_p(false_alarm)?;
+    if !(margin.is_finite() && margin >= 1.0) {
+        return Err(ImuError::param("margin", margin, "a factor >= 1"));
+    }
+    let (na, nb) = ((a.end - a.first) as f64, (b.end - b.first) as f64);
+    let (ga, aa) = diff_noise(log, a.first, a.end);
+    let (gb, ab) = diff_noise(log, b.first, b.end);
+    let (var_g, var_a) = ((ga * na + gb * nb) / (na + nb), (aa * na + ab * nb) / (na + nb));
+    let (fa, fb) = (mean_range(log, a.first, a.end, false), mean_range(log, b.first, b.end, false));
+    let tilt = fa.angle(&fb);
+    let g = 0.5 * (fa.norm() + fb.norm());
+    let tilt_sigma = (var_a * (1.0 / na + 1.0 / nb)).sqrt() / g.max(f64::MIN_POSITIVE);
+    let k2 = chi2_upper(2.0, false_alarm)?.sqrt();
+    let k3 = chi2_upper(3.0, false_alarm)?.sqrt();
+    let w_ref = (mean_range(log, a.first, a.end, true) * na + mean_range(log, b.first, b.end, true) * nb)
+        / (na + nb);
+    let dt = log.dt;
+    let mut q = nalgebra::UnitQuaternion::identity();
+    for s in &log.samples[a.end..b.first] {
+        q *= nalgebra::UnitQuaternion::from_scaled_axis((s.gyro - w_ref) * dt);
+    }
+    let m = (b.first - a.end) as f64;
+    let rot_sigma = (var_g * dt * dt * m + var_g / (na + nb) * (m * dt).powi(2)).sqrt();
+    Ok(AttitudeChange {
+        tilt,
+        tilt_threshold: k2 * margin * tilt_sigma,
+        rotation: q.angle(),
+        rotation_threshold: k3 * margin * rot_sigma,
+    })
+}
+
+/// Groups the quiet spans of `report` (from `log`): spans shorter than `min_quiet` are
+/// dropped; neighbours separated by a disturbed gap of at most `max_gap` seconds whose
+/// [`attitude_change`] is below its thresholds are joined. Groups are returned longest
+/// (total quiet time) first.
+pub fn merge_quiet(
+    log: &ImuLog,
+    report: &StaticReport,
+    opts: &MergeOptions,
+) -> Result<Vec<QuietGroup>, ImuError> {
+    for (name, v) in [("max_gap", opts.max_gap), ("min_quiet", opts.min_quiet)] {
+        if !(v.is_finite() && v >= 0.0) {
+            return Err(ImuError::param(name, v, "a duration >= 0 s"));
+        }
+    }
+    let mut groups: Vec<QuietGroup> = Vec::new();
+    for q in report.quiet.iter().filter(|q| q.duration() >= opts.min_quiet && q.end - q.first >= 2) {
+        if let Some(g) = groups.last_mut() {
+            let last = g.spans[g.spans.len() - 1];
+            if q.start - last.stop <= opts.max_gap {
+                let c = attitude_change(log, &last, q, opts.false_alarm, opts.margin)?;
+                if c.unchanged() {
+                    g.spans.push(*q);
+                    g.joins.push(c);
+                    continue;
+                }
+            }
+        }
+        groups.push(QuietGroup {
+            spans: vec![*q],
+            joins: Vec::new(),
+        });
+    }
+    groups.sort_by(|x, y| y.duration().total_cmp(&x.duration()));
+    Ok(groups)
+}
+
 /// (first index, mean ω, mean f, Σ var ω, Σ var f, Σ first-difference var ω, the same
 /// for f) of one window.
 type RawWindow = (usize, Vector3<f64>, Vector3<f64>, f64, f64, f64, f64);
