@@ -10,8 +10,12 @@
 use std::path::{Path, PathBuf};
 
 use clap::Args;
-use taraz_align::config::{Mode, MotionPolicy};
-use taraz_align::policy::{config_for_log, methods_for, static_span, LogOptions, NoiseSource};
+use taraz_align::config::Mode;
+use taraz_align::policy::{
+    choose_span, config_for_log, estimate_grade, methods_for, priors_for, require_static,
+    windows_group, LogOptions, NoiseSource, SpanOptions,
+};
+use taraz_align::sanity::{check_log, SanityContext};
 use taraz_align::report::MethodReport;
 use taraz_align::{align_methods, AlignError, Method};
 use taraz_earth::Geodetic;
@@ -55,8 +59,9 @@ pub struct AlignArgs {
         requires = "attitude"
     )]
     pub attitude_sigma: f64,
-    /// Filter noise from a grade preset: navigation, tactical, industrial-mems, consumer-mems.
-    #[arg(long, value_name = "G", conflicts_with_all = ["arw", "vrw", "noise_from_data"])]
+    /// Bias priors from a grade preset: navigation, tactical, industrial-mems, consumer-mems
+    /// (the filter noise still comes from the data, or from --arw/--vrw).
+    #[arg(long, value_name = "G")]
     pub grade: Option<String>,
     /// Gyro angle random walk, °/√h (with --vrw).
     #[arg(
@@ -83,12 +88,17 @@ pub struct AlignArgs {
     /// Prior 1σ of the gyro biases, °/h (default: from --grade, else 10).
     #[arg(long, value_name = "DEG_H")]
     pub prior_gyro_bias: Option<f64>,
-    /// Use the samples with START <= t <= END (s, the log's time stamps).
+    /// Use the samples with START <= t <= END (s, the log's time stamps); more than once to
+    /// use several windows of the same attitude together (static methods only).
     #[arg(long, value_name = "START:END", conflicts_with = "auto_window")]
-    pub window: Option<String>,
-    /// Use the static detector's longest quiet span.
+    pub window: Vec<String>,
+    /// Use the static detector's quiet spans: the longest group of spans joined across
+    /// short bursts that left the attitude unchanged (every span is listed).
     #[arg(long)]
     pub auto_window: bool,
+    /// Shortest quiet span --auto-window keeps, s.
+    #[arg(long, value_name = "SECONDS", default_value_t = 10.0)]
+    pub min_quiet: f64,
     /// Write the results as JSON to FILE (`-` for stdout, replacing the text report).
     #[arg(long, value_name = "FILE|-")]
     pub json: Option<String>,
@@ -139,59 +149,97 @@ fn parse_window(text: &str) -> Result<(f64, f64), CliError> {
     Ok((a, b))
 }
 
+/// The span(s) of the log chosen for the static methods.
+pub struct Selection {
+    /// The samples to align (several spans joined, re-stamped at the nominal interval).
+    pub log: ImuLog,
+    /// How the span was chosen.
+    pub how: &'static str,
+    /// The spans used, (start, stop) s in the log's time.
+    pub used: Vec<(f64, f64)>,
+    /// Every quiet span the detector found, (start, stop) s (empty when not run).
+    pub quiet: Vec<(f64, f64)>,
+}
+
 /// The span of the log to align and how it was chosen.
-fn select_span(log: &ImuLog, args: &AlignArgs) -> Result<(ImuLog, &'static str), CliError> {
+fn select_span(log: &ImuLog, args: &AlignArgs) -> Result<Selection, CliError> {
     let sub = |first: usize, end: usize| ImuLog {
         samples: log.samples[first..end].to_vec(),
         dt: log.dt,
         meta: log.meta.clone(),
     };
-    if let Some(w) = &args.window {
-        let (a, b) = parse_window(w)?;
-        let (t0, t1) = (log.samples[0].t, log.samples[log.len() - 1].t);
-        let first = log.samples.partition_point(|s| s.t < a);
-        let end = log.samples.partition_point(|s| s.t <= b).max(first);
-        if end - first < 2 {
-            return Err(CliError::usage(format!(
-                "--window {w} holds {} samples; the log spans {t0} .. {t1} s",
-                end - first
-            )));
+    let span = |first: usize, end: usize| (log.samples[first].t, log.samples[end - 1].t + log.dt);
+    if !args.window.is_empty() {
+        let mut ranges = Vec::new();
+        for w in &args.window {
+            let (a, b) = parse_window(w)?;
+            let (t0, t1) = (log.samples[0].t, log.samples[log.len() - 1].t);
+            let first = log.samples.partition_point(|s| s.t < a);
+            let end = log.samples.partition_point(|s| s.t <= b).max(first);
+            if end - first < 2 {
+                return Err(CliError::usage(format!(
+                    "--window {w} holds {} samples; the log spans {t0} .. {t1} s",
+                    end - first
+                )));
+            }
+            ranges.push((first, end));
         }
-        return Ok((sub(first, end), "--window"));
+        ranges.sort_unstable();
+        if ranges.len() == 1 {
+            let (first, end) = ranges[0];
+            return Ok(Selection {
+                log: sub(first, end),
+                how: "--window",
+                used: vec![span(first, end)],
+                quiet: Vec::new(),
+            });
+        }
+        let group = windows_group(log, &ranges).map_err(|e| CliError::usage(format!("--window: {e}")))?;
+        return Ok(Selection {
+            log: group.joined_log(log),
+            how: "several --window (joined)",
+            used: group.spans.iter().map(|s| (s.start, s.stop)).collect(),
+            quiet: Vec::new(),
+        });
     }
     if args.auto_window {
-        let s = static_span(log, MotionPolicy::TrimToQuiet).map_err(|e| match e {
-            AlignError::Degenerate(_) => {
-                CliError::usage("--auto-window: the static detector found no quiet span in the log")
-            }
-            e => e.into(),
-        })?;
-        if s.end - s.first < 2 {
-            return Err(CliError::usage(
-                "--auto-window: the quiet span is too short",
-            ));
-        }
-        let how = if s.whole {
+        let opts = SpanOptions {
+            min_quiet: args.min_quiet,
+            ..SpanOptions::default()
+        };
+        let choice = choose_span(log, &opts).map_err(|e| CliError::usage(format!("--auto-window: {e}")))?;
+        let quiet = choice.report.quiet.iter().map(|q| (q.start, q.stop)).collect();
+        let best = &choice.groups[0];
+        let how = if choice.whole {
             "auto-window (whole log is quiet)"
+        } else if best.spans.len() > 1 {
+            "auto-window (quiet spans joined across short bursts)"
         } else {
             "auto-window (longest quiet span)"
         };
-        return Ok((sub(s.first, s.end), how));
+        return Ok(Selection {
+            log: best.joined_log(log),
+            how,
+            used: best.spans.iter().map(|s| (s.start, s.stop)).collect(),
+            quiet,
+        });
     }
-    static_span(log, MotionPolicy::Refuse).map_err(|e| match e {
+    require_static(log).map_err(|e| match e {
         AlignError::Moving { .. } => {
             CliError::usage(format!("{e}; use --auto-window or --window START:END"))
         }
         e => e.into(),
     })?;
-    Ok((log.clone(), "whole log"))
+    Ok(Selection {
+        log: log.clone(),
+        how: "whole log",
+        used: vec![span(0, log.len())],
+        quiet: Vec::new(),
+    })
 }
 
 /// The filter-noise source of the flags (checked before the log is read).
 fn noise_source(args: &AlignArgs) -> Result<NoiseSource, CliError> {
-    if let Some(g) = &args.grade {
-        return Ok(NoiseSource::Grade(g.parse::<Grade>()?));
-    }
     if let (Some(arw), Some(vrw)) = (args.arw, args.vrw) {
         if !(arw.is_finite() && arw > 0.0 && vrw.is_finite() && vrw > 0.0) {
             return Err(CliError::usage("--arw and --vrw must be finite and > 0"));
@@ -270,6 +318,45 @@ pub fn run(args: &AlignArgs) -> Result<(), CliError> {
 
     let full = args.input.load()?;
     let position = Geodetic::from_degrees(args.lat, args.lon, args.height);
+    let full_span = (
+        full.samples[0].t,
+        full.samples[full.len() - 1].t,
+        full.len(),
+    );
+    let mode = match known {
+        Some([r, p, y]) => Mode::KnownAttitude {
+            reference: Attitude::from_euler(r * DEG, p * DEG, y * DEG).c_b_n(),
+            sigma: args.attitude_sigma * DEG,
+        },
+        None => Mode::UnknownAttitude,
+    };
+    let prior_grade = match &args.grade {
+        Some(g) => Some(g.parse::<Grade>()?),
+        None => None,
+    };
+    let opts = LogOptions {
+        noise,
+        prior_accel_bias: args.prior_accel_bias.map(|v| v * MICRO_G),
+        prior_gyro_bias: args.prior_gyro_bias.map(|v| v * DEG_PER_H),
+        record_history: args.plot.is_some(),
+        prior_grade,
+    };
+    let (methods, why) = methods_for(&args.method, &full)?;
+    let moving = methods.iter().all(Method::moving_base);
+    // sanity checks of the data against the site and options (static methods: a moving
+    // base legitimately turns)
+    let sanity = if moving {
+        Vec::new()
+    } else {
+        let priors = priors_for(prior_grade, opts.prior_accel_bias, opts.prior_gyro_bias)?;
+        let sc = SanityContext {
+            position,
+            earth: taraz_earth::Earth::default(),
+            mode: mode.clone(),
+            prior_accel_bias: priors.accel_bias,
+        };
+        check_log(&full, &sc).map_err(|e| CliError::from(e).context(&args.input.log.display().to_string()))?
+    };
     let checks = StaticChecks {
         gravity: taraz_earth::normal_gravity(position.lat, position.height),
         ..StaticChecks::default()
@@ -278,33 +365,25 @@ pub fn run(args: &AlignArgs) -> Result<(), CliError> {
         full.check_static(&checks)
             .map_err(|e| CliError::from(e).context(&args.input.log.display().to_string()))?;
     }
-    let full_span = (
-        full.samples[0].t,
-        full.samples[full.len() - 1].t,
-        full.len(),
-    );
-    let (methods, why) = methods_for(&args.method, &full)?;
-    let moving = methods.iter().all(Method::moving_base);
-    let (log, how) = if moving {
-        (full.clone(), "whole log (moving-base method)")
+    if moving && args.window.len() > 1 {
+        return Err(CliError::usage(
+            "several --window are accepted by the static methods only (coarse, traditional, proposed, all); a moving-base method uses one continuous log",
+        ));
+    }
+    let sel = if moving {
+        let n = full.len();
+        Selection {
+            log: full.clone(),
+            how: "whole log (moving-base method)",
+            used: vec![(full.samples[0].t, full.samples[n - 1].t + full.dt)],
+            quiet: Vec::new(),
+        }
     } else {
         select_span(&full, args)?
     };
-
-    let mode = match known {
-        Some([r, p, y]) => Mode::KnownAttitude {
-            reference: Attitude::from_euler(r * DEG, p * DEG, y * DEG).c_b_n(),
-            sigma: args.attitude_sigma * DEG,
-        },
-        None => Mode::UnknownAttitude,
-    };
-    let opts = LogOptions {
-        noise,
-        prior_accel_bias: args.prior_accel_bias.map(|v| v * MICRO_G),
-        prior_gyro_bias: args.prior_gyro_bias.map(|v| v * DEG_PER_H),
-        record_history: args.plot.is_some(),
-    };
-    let setup = config_for_log(&log, position, mode, &opts)?;
+    let (log, how) = (&sel.log, sel.how);
+    let grade = estimate_grade(log, &taraz_earth::Earth::default());
+    let setup = config_for_log(log, position, mode, &opts)?;
     let cfg = &setup.config;
     let results = align_methods(log.samples.iter(), cfg, &methods)?;
     let outcomes: Vec<Outcome> = methods
@@ -319,7 +398,11 @@ pub fn run(args: &AlignArgs) -> Result<(), CliError> {
         source: args.input.log.display().to_string(),
         full_span,
         rate: 1.0 / full.dt,
-        window: (log.samples[0].t, log.samples[log.len() - 1].t),
+        window: (sel.used[0].0, sel.used[sel.used.len() - 1].1 - log.dt),
+        used: sel.used.clone(),
+        quiet: sel.quiet.clone(),
+        sanity,
+        grade,
         samples: log.len(),
         how,
         why,

@@ -6,7 +6,8 @@ use std::path::Path;
 
 use nalgebra::Matrix3;
 use serde_json::{json, Value};
-use taraz_align::policy::{DataNoise, NoiseOrigin};
+use taraz_align::policy::{DataNoise, GradeEstimate, NoiseOrigin};
+use taraz_align::AlignWarning;
 use taraz_align::report::{euler_sigma, MethodReport};
 use taraz_align::{AlignError, Method};
 use taraz_imu::units::{DEG, DEG_PER_H, DEG_PER_SQRT_H, MICRO_G, MPS_PER_SQRT_H};
@@ -75,6 +76,14 @@ pub struct Context<'a> {
     pub rate: f64,
     /// First and last time stamp of the span used.
     pub window: (f64, f64),
+    /// The spans used, (start, stop) s.
+    pub used: Vec<(f64, f64)>,
+    /// Every quiet span the detector found, (start, stop) s (`--auto-window`).
+    pub quiet: Vec<(f64, f64)>,
+    /// Sanity-check warnings on the log.
+    pub sanity: Vec<AlignWarning>,
+    /// The grade the data look like.
+    pub grade: GradeEstimate,
     /// Samples used.
     pub samples: usize,
     /// How the span was chosen.
@@ -158,7 +167,26 @@ pub fn print_report(ctx: &Context, outcomes: &[Outcome]) {
         ctx.samples,
         ctx.how
     );
+    if !ctx.quiet.is_empty() {
+        println!("  quiet spans found ({}): {}", ctx.quiet.len(), spans_text(&ctx.quiet));
+    }
+    if ctx.used.len() > 1 {
+        println!("  spans used together ({}): {}", ctx.used.len(), spans_text(&ctx.used));
+    }
     println!("  methods: {}", ctx.why);
+    let g = &ctx.grade;
+    println!(
+        "  grade estimated from the data: {} (noise: {}, ARW {:.4} °/√h, VRW {:.4} m/s/√h; bias: {}, gyro bias ≥ {} °/h)",
+        g.grade.name(),
+        g.by_noise.name(),
+        arw_h(g.arw),
+        vrw_h(g.vrw),
+        g.by_bias.name(),
+        plot::sig3(g.gyro_bias_floor / DEG_PER_H)
+    );
+    for w in &ctx.sanity {
+        println!("  warning [{}]: {}", w.code, w.message);
+    }
     let s = &ctx.seen;
     println!(
         "  white noise seen in the data: ARW x {:.4} y {:.4} z {:.4} °/√h; VRW x {:.4} y {:.4} z {:.4} m/s/√h",
@@ -239,6 +267,14 @@ pub fn print_report(ctx: &Context, outcomes: &[Outcome]) {
             );
         }
     }
+}
+
+fn spans_text(spans: &[(f64, f64)]) -> String {
+    spans
+        .iter()
+        .map(|(a, b)| format!("{a:.2} .. {b:.2} s ({:.1} s)", b - a))
+        .collect::<Vec<_>>()
+        .join(", ")
 }
 
 fn join_opt(v: &[Option<f64>; 3], prec: usize) -> String {
@@ -339,7 +375,13 @@ pub fn to_json(ctx: &Context, outcomes: &[Outcome]) -> Value {
         "filter_vrw_m_s_sqrt_h": vrw_h(ctx.noise.1),
         "prior_accel_bias_ug": ctx.priors.0 / MICRO_G,
         "prior_gyro_bias_deg_h": ctx.priors.1 / DEG_PER_H,
-        "window": a.window,
+        "window": match a.window.len() {
+            0 => Value::Null,
+            1 => json!(a.window[0]),
+            _ => json!(a.window),
+        },
+        "min_quiet_s": a.min_quiet,
+        "grade": a.grade,
         "auto_window": a.auto_window,
         "span_selection": ctx.how,
         "method_selection": ctx.why,
@@ -358,6 +400,31 @@ pub fn to_json(ctx: &Context, outcomes: &[Outcome]) -> Value {
         None => json!({}),
     };
     top["settings"] = settings;
+    // log-level warnings (sanity checks) first, then the top method's
+    let mut warnings: Vec<Value> = ctx
+        .sanity
+        .iter()
+        .map(|w| json!({ "code": w.code, "message": w.message }))
+        .collect();
+    if let Some(Value::Array(m)) = top.get("warnings") {
+        warnings.extend(m.iter().cloned());
+    }
+    top["warnings"] = Value::Array(warnings);
+    top["log_warnings"] = Value::Array(
+        ctx.sanity
+            .iter()
+            .map(|w| json!({ "code": w.code, "message": w.message }))
+            .collect(),
+    );
+    top["quiet_spans_s"] = json!(ctx.quiet.iter().map(|(a, b)| [*a, *b]).collect::<Vec<_>>());
+    top["spans_used_s"] = json!(ctx.used.iter().map(|(a, b)| [*a, *b]).collect::<Vec<_>>());
+    let g = &ctx.grade;
+    top["grade_estimate"] = json!({
+        "grade": g.grade.name(), "by_noise": g.by_noise.name(), "by_bias": g.by_bias.name(),
+        "arw_deg_sqrt_h": arw_h(g.arw), "vrw_m_s_sqrt_h": vrw_h(g.vrw),
+        "gyro_bias_floor_deg_h": g.gyro_bias_floor / DEG_PER_H,
+        "accel_bias_floor_ug": g.accel_bias_floor / MICRO_G,
+    });
     top["window_s"] = json!([ctx.window.0, ctx.window.1]);
     top["samples_used"] = json!(ctx.samples);
     top["log_span_s"] = json!([ctx.full_span.0, ctx.full_span.1]);

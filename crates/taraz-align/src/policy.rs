@@ -194,6 +194,9 @@ pub struct LogOptions {
     pub prior_gyro_bias: Option<f64>,
     /// Record the time history.
     pub record_history: bool,
+    /// Grade whose bias σ sets the priors not given explicitly (whatever the noise
+    /// source; a [`NoiseSource::Grade`] also sets them when this is `None`).
+    pub prior_grade: Option<Grade>,
 }
 
 /// A configuration for a log and what went into it.
@@ -248,6 +251,7 @@ pub fn config_for_log(
         }
     };
     let mut config = AlignConfig::new(position, mode, noise);
+    let grade = opts.prior_grade.or(grade);
     config.priors = priors_for(grade, opts.prior_accel_bias, opts.prior_gyro_bias)?;
     raise_priors_to_data(&mut config, log);
     config.record_history = opts.record_history;
@@ -553,4 +557,56 @@ pub fn refusal(log: &ImuLog, report: &StaticReport) -> Option<AlignError> {
             end: first.stop,
         })
     }
+}
+
+/// Runs the static detector on a log to be used whole: `Err` with [`refusal`] when any
+/// window is disturbed, else the report.
+pub fn require_static(log: &ImuLog) -> Result<StaticReport, AlignError> {
+    let report = detect_static(log, &DetectorOptions::default()).map_err(imu_err)?;
+    match refusal(log, &report) {
+        Some(e) => Err(e),
+        None => Ok(report),
+    }
+}
+
+/// Several given windows (sample ranges `first..end` of `log`, in time order) as one
+/// group: refused with [`AlignError::Config`] when two consecutive windows differ in
+/// attitude ([`taraz_imu::detect::attitude_change`] above its noise thresholds) or
+/// overlap.
+pub fn windows_group(log: &ImuLog, windows: &[(usize, usize)]) -> Result<QuietGroup, AlignError> {
+    let spans: Vec<taraz_imu::detect::Interval> = windows
+        .iter()
+        .map(|&(first, end)| taraz_imu::detect::Interval {
+            first,
+            end,
+            start: log.samples[first].t,
+            stop: log.samples[end - 1].t + log.dt,
+        })
+        .collect();
+    let mut joins = Vec::new();
+    let m = MergeOptions::default();
+    for (k, p) in spans.windows(2).enumerate() {
+        if p[1].first < p[0].end {
+            return Err(AlignError::Config(format!(
+                "windows {} and {} overlap; give them in time order without overlap",
+                k + 1,
+                k + 2
+            )));
+        }
+        let c = taraz_imu::detect::attitude_change(log, &p[0], &p[1], m.false_alarm, m.margin)
+            .map_err(imu_err)?;
+        if !c.unchanged() {
+            return Err(AlignError::Config(format!(
+                "windows {} and {} differ in attitude (tilt {:.4}°, threshold {:.4}°; rotation                  between them {:.4}°, threshold {:.4}°): they cannot be used together — align                  each on its own",
+                k + 1,
+                k + 2,
+                c.tilt / taraz_imu::units::DEG,
+                c.tilt_threshold / taraz_imu::units::DEG,
+                c.rotation / taraz_imu::units::DEG,
+                c.rotation_threshold / taraz_imu::units::DEG
+            )));
+        }
+        joins.push(c);
+    }
+    Ok(QuietGroup { spans, joins })
 }

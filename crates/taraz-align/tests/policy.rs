@@ -224,6 +224,7 @@ fn config_for_log_sets_noise_priors_and_timing() {
         prior_accel_bias: None,
         prior_gyro_bias: None,
         record_history: true,
+        prior_grade: None,
     };
     let s = config_for_log(&log, site(), Mode::UnknownAttitude, &opts).unwrap();
     assert_eq!(s.origin, NoiseOrigin::Allan);
@@ -237,6 +238,18 @@ fn config_for_log_sets_noise_priors_and_timing() {
         ..opts
     };
     let s = config_for_log(&log, site(), Mode::UnknownAttitude, &g).unwrap();
+    assert_eq!(
+        s.config.priors,
+        priors_for(Some(Grade::Navigation), None, None).unwrap()
+    );
+    // --grade with noise from the data: the grade sets the priors only
+    let pg = LogOptions {
+        prior_grade: Some(Grade::Navigation),
+        ..opts
+    };
+    let s = config_for_log(&log, site(), Mode::UnknownAttitude, &pg).unwrap();
+    assert_eq!(s.origin, NoiseOrigin::Allan);
+    assert_eq!(s.config.noise.gyro_arw().max(), s.seen.max().0);
     assert_eq!(
         s.config.priors,
         priors_for(Some(Grade::Navigation), None, None).unwrap()
@@ -286,6 +299,7 @@ fn reports_of_a_field_alignment() {
         prior_accel_bias: None,
         prior_gyro_bias: None,
         record_history: false,
+        prior_grade: None,
     };
     let cfg = config_for_log(&log, site(), Mode::UnknownAttitude, &opts)
         .unwrap()

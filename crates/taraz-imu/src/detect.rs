@@ -340,11 +340,19 @@ pub fn detect_static(log: &ImuLog, opts: &DetectorOptions) -> Result<StaticRepor
             let med_raw = |f: &dyn Fn(&RawWindow) -> f64| median(raw.iter().map(f).collect());
             let gyro_noise = noise_var(med(&|w| w.gyro_var), med_raw(&|r| r.5));
             let accel_noise = noise_var(med(&|w| w.accel_var), med_raw(&|r| r.6));
+            // Quantised output (pulse counts, e.g. a ring-laser gyro): window statistics
+            // take discrete values and the median of a quiet log can be exactly 0. A
+            // window's count differs from another's by a few quanta: its variance by
+            // ≈ k·q²/n (k = 3 quanta), its mean by ≤ 2q/n (carry at both ends).
+            let (qg, qa) = (resolution(log, true), resolution(log, false));
+            let nw = n_w as f64;
+            let var_floor = |q: &Vector3<f64>| 3.0 * q.norm_squared() / nw;
+            let mean_floor = |q: &Vector3<f64>| 2.0 * q.norm() / nw;
             Thresholds {
-                gyro_var: gyro_noise * var_ratio * margin,
-                accel_var: accel_noise * var_ratio * margin,
-                gyro_mean: med(&|w| w.gyro_mean) * mean_ratio * margin,
-                accel_mean: med(&|w| w.accel_mean) * mean_ratio * margin,
+                gyro_var: (gyro_noise * var_ratio + var_floor(&qg)) * margin,
+                accel_var: (accel_noise * var_ratio + var_floor(&qa)) * margin,
+                gyro_mean: (med(&|w| w.gyro_mean) * mean_ratio + mean_floor(&qg)) * margin,
+                accel_mean: (med(&|w| w.accel_mean) * mean_ratio + mean_floor(&qa)) * margin,
             }
         }
     };
@@ -639,6 +647,30 @@ pub fn merge_quiet(
     }
     groups.sort_by(|x, y| y.duration().total_cmp(&x.duration()));
     Ok(groups)
+}
+
+/// Output resolution per axis (gyro or accelerometer): the smallest nonzero step between
+/// consecutive samples when every step is a whole multiple of it (relative 1e-6) and at
+/// least one step in 20 is zero (a quantised output repeats values); else 0 (continuous).
+pub fn resolution(log: &ImuLog, gyro: bool) -> Vector3<f64> {
+    Vector3::from_fn(|i, _| {
+        let v = |s: &crate::sample::ImuSample| if gyro { s.gyro[i] } else { s.accel[i] };
+        let steps: Vec<f64> = log.samples.windows(2).map(|p| (v(&p[1]) - v(&p[0])).abs()).collect();
+        let zeros = steps.iter().filter(|d| **d == 0.0).count();
+        let q = steps.iter().copied().filter(|d| *d > 0.0).fold(f64::INFINITY, f64::min);
+        if !q.is_finite() || zeros * 20 < steps.len() {
+            return 0.0;
+        }
+        let whole = steps.iter().all(|d| {
+            let k = d / q;
+            (k - k.round()).abs() <= 1e-6 * k.max(1.0)
+        });
+        if whole {
+            q
+        } else {
+            0.0
+        }
+    })
 }
 
 /// (first index, mean ω, mean f, Σ var ω, Σ var f, Σ first-difference var ω, the same

@@ -123,3 +123,44 @@ fn detector_rejects_bad_input() {
     };
     assert!(detect_static(&log, &bad).is_err());
 }
+
+/// A ring-laser-gyro-like log at rest: navigation white noise, output in whole 2-arcsec
+/// pulses per sample with the remainder carried (the window means then step by one
+/// quantum per window, far above the white noise). The thresholds come from the data,
+/// its resolution included: the whole log is quiet.
+#[test]
+fn pulse_quantised_rlg_at_rest_is_quiet() {
+    let spec = ImuErrorSpec::preset(taraz_imu::Grade::Navigation);
+    let mut log = Scenario::new(
+        Geodetic::from_degrees(34.246, 58.0, 380.0),
+        Attitude::from_euler(0.0063, 0.016, 1.58),
+        449.0,
+        100.0,
+        spec,
+        13,
+    )
+    .run()
+    .unwrap();
+    let quantum = 2.0 / 3600.0 * DEG;
+    let mut acc = Vector3::zeros();
+    for s in &mut log.samples {
+        acc += s.gyro * log.dt;
+        let pulses = acc.map(|a: f64| (a / quantum).floor());
+        acc -= pulses * quantum;
+        s.gyro = pulses * quantum / log.dt;
+    }
+    let report = detect_static(&log, &DetectorOptions::default()).unwrap();
+    let t = report.thresholds;
+    let worst = |f: &dyn Fn(&taraz_imu::detect::WindowStat) -> f64| {
+        report.windows.iter().map(f).fold(0.0, f64::max)
+    };
+    assert!(
+        report.is_static(),
+        "{} disturbed; thresholds {t:?}; worst gyro var {} mean {} accel var {} mean {}",
+        report.disturbed.len(),
+        worst(&|w| w.gyro_var),
+        worst(&|w| w.gyro_mean),
+        worst(&|w| w.accel_var),
+        worst(&|w| w.accel_mean)
+    );
+}
