@@ -244,9 +244,11 @@ fn rfu_log_remapped_with_axes_rfu_matches_the_frd_original() {
         assert_eq!(a[key], b[key], "{key}");
     }
     assert_eq!(a["attitude_deg"], b["attitude_deg"]);
-    // And without the remap the answer is different (the test can fail).
-    let c = align_json(&rfu, &args);
-    assert_ne!(a["accel_bias_ug"], c["accel_bias_ug"]);
+    // And without the remap the given attitude disagrees with the accelerometers: refused
+    // (sanity check `attitude-tilt`, exit 2), so the test can fail.
+    let c = taraz().arg("align").arg(&rfu).args(SITE).args(args).output().unwrap();
+    assert_eq!(c.status.code(), Some(2));
+    assert!(String::from_utf8_lossy(&c.stderr).contains("[attitude-tilt]"));
 }
 
 /// One bad-input case: file content (or raw bytes) and the words the message must have.

@@ -383,7 +383,8 @@ fn rlg_like_log_with_grade_navigation_is_accepted_whole() {
 
 /// 600 s of an ADIS16405-like MEMS at rest (gyro bias ≈ 1500 °/h, accel bias ≈ 18 mg,
 /// ARW 2 °/√h, VRW 0.2 m/s/√h): every static method runs (`--method all`), traditional
-/// included; exit 0 or 3 (never 1 or 2).
+/// included; exit 0 (the filters fit: the bias priors are raised to what the data
+/// show), the observable biases within 3σ.
 #[test]
 fn traditional_is_stable_on_600_s_of_mems() {
     let dir = TempDir::new().unwrap();
@@ -399,7 +400,7 @@ fn traditional_is_stable_on_600_s_of_mems() {
     let log = sim(spec, attitude(), 600.0, 14).run().unwrap();
     let p = write(dir.path(), "adis.csv", &log);
     let r = align(&p, &["--method", "all"]);
-    assert!(r.code == 0 || r.code == 3, "{}", r.stderr);
+    assert_eq!(r.code, 0, "{}", r.stderr);
     let j = r.json.unwrap();
     for m in ["coarse", "traditional", "proposed"] {
         assert!(
@@ -408,4 +409,21 @@ fn traditional_is_stable_on_600_s_of_mems() {
             j["methods"][m]["error"]
         );
     }
+    // the observable biases of the traditional filter within 3 reported σ of the truth
+    let t = &j["methods"]["traditional"];
+    let truth = [
+        ("accel_bias_ug", [18_000.0, -12_000.0, 15_000.0]),
+        ("gyro_bias_deg_h", [1470.0, -1530.0, 900.0]),
+    ];
+    let mut checked = 0;
+    for (key, tv) in truth {
+        for (i, tv) in tv.iter().enumerate() {
+            if let Some(e) = t[key][i].as_f64() {
+                let s = t[format!("{key}_sigma")][i].as_f64().unwrap();
+                assert!((e - tv).abs() <= 3.0 * s, "{key}[{i}] {e} ± {s} vs {tv}");
+                checked += 1;
+            }
+        }
+    }
+    assert!(checked >= 3, "vertical accel and two gyro biases are observable");
 }

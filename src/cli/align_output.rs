@@ -184,9 +184,6 @@ pub fn print_report(ctx: &Context, outcomes: &[Outcome]) {
         g.by_bias.name(),
         plot::sig3(g.gyro_bias_floor / DEG_PER_H)
     );
-    for w in &ctx.sanity {
-        println!("  warning [{}]: {}", w.code, w.message);
-    }
     let s = &ctx.seen;
     println!(
         "  white noise seen in the data: ARW x {:.4} y {:.4} z {:.4} °/√h; VRW x {:.4} y {:.4} z {:.4} m/s/√h",
@@ -201,6 +198,9 @@ pub fn print_report(ctx: &Context, outcomes: &[Outcome]) {
         plot::sig3(ctx.priors.0 / MICRO_G),
         plot::sig3(ctx.priors.1 / DEG_PER_H)
     );
+    for w in &ctx.sanity {
+        println!("  warning [{}]: {}", w.code, w.message);
+    }
     for (m, out) in outcomes {
         println!();
         println!("[{}]", m.name());

@@ -47,7 +47,7 @@ pub fn check_log(log: &ImuLog, ctx: &SanityContext) -> Result<Vec<AlignWarning>,
     };
     let mut out = Vec::new();
     let g = ctx.earth.gravity(ctx.position.lat, ctx.position.height);
-    out.extend(gravity_magnitude(f.norm(), g, log.dt)?);
+    out.extend(gravity_magnitude(f.norm(), g, log.dt, log.len())?);
     out.extend(gravity_axis(&f));
     let grade = estimate_grade(log, &ctx.earth);
     out.extend(gyro_checks(&w, &f, ctx, &grade, log.duration())?);
@@ -94,7 +94,7 @@ pub fn time_units(log: &ImuLog) -> Result<(), AlignError> {
 fn accel_unit_hint(mean_f: f64, g: f64, dt: f64) -> &'static str {
     let near = |x: f64, target: f64, rel: f64| (x - target).abs() <= rel * target;
     if near(mean_f, 1.0, 0.1) {
-        "the accelerometer is probably in g: use --accel-units g"
+        "the accelerometer is probably in g: read it with accel unit 'g' (--accel-units g)"
     } else if near(mean_f, 1000.0, 0.1) {
         "the accelerometer is probably in mg: convert it to m/s² (or g, then --accel-units g)"
     } else if near(mean_f, g * g, 0.1) {
@@ -106,26 +106,29 @@ fn accel_unit_hint(mean_f: f64, g: f64, dt: f64) -> &'static str {
     }
 }
 
-/// |f̄| against normal gravity g(L, h): an error beyond 5 % (units, columns), a warning
-/// beyond 0.5 % (5 mg: a scale-factor error, a large bias, or a wrong --height).
+/// |f̄| (mean over `n` samples) against normal gravity g(L, h): an error beyond 5 %
+/// (units, columns), a warning beyond 2.5 % (25 mg: above the bias repeatability of
+/// industrial MEMS, 16 mg for the ADIS16488A preset — a scale-factor error or a wrong
+/// --height).
 pub fn gravity_magnitude(
     mean_f: f64,
     g: f64,
     dt: f64,
+    n: usize,
 ) -> Result<Option<AlignWarning>, AlignError> {
     let rel = mean_f / g - 1.0;
     if !rel.is_finite() || rel.abs() > 0.05 {
         return Err(implausible(
             "gravity-magnitude",
             format!(
-                "mean |f| = {mean_f:.4} m/s² at rest, normal gravity here is {g:.4} m/s² \
-                 ({:+.1} %): {}",
+                "mean |f| over the {n} samples = {mean_f:.4} m/s² at rest, normal gravity \
+                 here is {g:.4} m/s² ({:+.1} %): {}",
                 100.0 * rel,
                 accel_unit_hint(mean_f, g, dt)
             ),
         ));
     }
-    Ok((rel.abs() > 0.005).then(|| AlignWarning {
+    Ok((rel.abs() > 0.025).then(|| AlignWarning {
         code: "gravity-magnitude",
         message: format!(
             "mean |f| = {mean_f:.4} m/s² differs from normal gravity {g:.4} m/s² by {:+.2} % \
@@ -364,16 +367,17 @@ mod tests {
         assert!(gravity_axis(&Vector3::new(0.1, 0.0, -9.8)).is_none());
     }
 
-    /// |f| in g: error naming --accel-units g; 1 % off: a warning; 0.1 %: nothing.
+    /// |f| in g: error naming --accel-units g; 3 % off: a warning; 2 % (an 18-mg MEMS
+    /// bias): nothing.
     #[test]
     fn gravity_magnitude_names_the_units_or_scale_factor() {
         let g = 9.79;
-        let e = gravity_magnitude(1.0, g, 0.01).unwrap_err();
+        let e = gravity_magnitude(1.0, g, 0.01, 100).unwrap_err();
         assert!(e.to_string().contains("--accel-units g"), "{e}");
-        let w = gravity_magnitude(g * 1.01, g, 0.01).unwrap().unwrap();
+        let w = gravity_magnitude(g * 1.03, g, 0.01, 100).unwrap().unwrap();
         assert_eq!(w.code, "gravity-magnitude");
         assert!(w.message.contains("scale-factor"));
-        assert!(gravity_magnitude(g * 1.001, g, 0.01).unwrap().is_none());
+        assert!(gravity_magnitude(g * 1.02, g, 0.01, 100).unwrap().is_none());
     }
 
     /// deg/s read as rad/s: |ω̄| = 57.3 Ω along the Earth rate → error naming the flag.
