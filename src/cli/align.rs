@@ -382,7 +382,12 @@ pub fn run(args: &AlignArgs) -> Result<(), CliError> {
         select_span(&full, args)?
     };
     let (log, how) = (&sel.log, sel.how);
-    let grade = estimate_grade(log, &taraz_earth::Earth::default());
+    let earth = taraz_earth::Earth::default();
+    let grade = estimate_grade(
+        log,
+        earth.omega_ie,
+        earth.gravity(position.lat, position.height),
+    );
     let setup = config_for_log(log, position, mode, &opts)?;
     let cfg = &setup.config;
     let results = align_methods(log.samples.iter(), cfg, &methods)?;

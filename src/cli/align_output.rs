@@ -163,7 +163,7 @@ pub fn print_report(ctx: &Context, outcomes: &[Outcome]) {
         "  quiet span used: t = {:.3} .. {:.3} s ({:.1} s, {} samples; {})",
         ctx.window.0,
         ctx.window.1,
-        ctx.window.1 - ctx.window.0,
+        ctx.samples as f64 / ctx.rate,
         ctx.samples,
         ctx.how
     );

@@ -382,8 +382,7 @@ pub struct GradeEstimate {
     pub vrw: f64,
     /// Lower bound on the gyro bias, max over the axes of |ω̄_i| − Ω, rad/s (≥ 0).
     pub gyro_bias_floor: f64,
-    /// Lower bound on the accelerometer bias, | |f̄| − g |, m/s² (g at the equator,
-    /// sea level: the site is not known here).
+    /// Lower bound on the accelerometer bias, | |f̄| − g |, m/s² (g of the site).
     pub accel_bias_floor: f64,
 }
 
@@ -404,8 +403,9 @@ pub fn diff_density(log: &ImuLog) -> (f64, f64) {
 /// The grade of the sensor from the data alone: its gyro white noise (nearest preset on a
 /// log scale: boundaries at the geometric means of neighbouring presets' ARW) and its
 /// bias size (the best preset whose 5σ gyro bias covers the lower bound |ω̄_i| − Ω less 3σ
-/// of the mean's white noise); the reported grade is the worse of the two. At rest only.
-pub fn estimate_grade(log: &ImuLog, earth: &taraz_earth::Earth) -> GradeEstimate {
+/// of the mean's white noise); the reported grade is the worse of the two. At rest only;
+/// `omega_ie` the Earth rate (rad/s), `gravity` the site's normal gravity (m/s²).
+pub fn estimate_grade(log: &ImuLog, omega_ie: f64, gravity: f64) -> GradeEstimate {
     let (arw, vrw) = diff_density(log);
     let presets: Vec<(Grade, f64, f64)> = Grade::ALL
         .iter()
@@ -421,7 +421,7 @@ pub fn estimate_grade(log: &ImuLog, earth: &taraz_earth::Earth) -> GradeEstimate
             break;
         }
     }
-    let omega = earth.omega_ie;
+    let omega = omega_ie;
     let (w, f) = (
         log.mean_gyro().unwrap_or_default(),
         log.mean_accel().unwrap_or_default(),
@@ -445,7 +445,7 @@ pub fn estimate_grade(log: &ImuLog, earth: &taraz_earth::Earth) -> GradeEstimate
         arw,
         vrw,
         gyro_bias_floor,
-        accel_bias_floor: (f.norm() - earth.gravity(0.0, 0.0)).abs(),
+        accel_bias_floor: (f.norm() - gravity).abs(),
     }
 }
 

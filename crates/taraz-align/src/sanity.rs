@@ -49,7 +49,7 @@ pub fn check_log(log: &ImuLog, ctx: &SanityContext) -> Result<Vec<AlignWarning>,
     let g = ctx.earth.gravity(ctx.position.lat, ctx.position.height);
     out.extend(gravity_magnitude(f.norm(), g, log.dt, log.len())?);
     out.extend(gravity_axis(&f));
-    let grade = estimate_grade(log, &ctx.earth);
+    let grade = estimate_grade(log, ctx.earth.omega_ie, g);
     out.extend(gyro_checks(&w, &f, ctx, &grade, log.duration())?);
     if let Mode::KnownAttitude { reference, sigma } = &ctx.mode {
         attitude_tilt(&f, reference, *sigma, ctx.prior_accel_bias, g)?;

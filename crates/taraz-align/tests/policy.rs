@@ -420,3 +420,35 @@ fn priors_are_never_below_what_the_data_shows() {
     raise_priors_to_data(&mut cfg2, &quiet);
     assert_eq!(cfg2.priors, Priors::default());
 }
+
+/// The grade estimate: white noise of each preset's size is classed as that preset; a
+/// MEMS-size gyro bias (1500 °/h) on a tactical-noise gyro makes the bias class, and so
+/// the grade, industrial MEMS (the 5σ of the tactical 1 °/h and of navigation cannot cover
+/// it, industrial's 0.2 °/s can).
+#[test]
+fn grade_is_estimated_from_noise_and_bias() {
+    use taraz_align::policy::estimate_grade;
+    let earth = taraz_earth::Earth::default();
+    let g = earth.gravity(site().lat, site().height);
+    for (arw, grade) in [
+        (0.002, Grade::Navigation),
+        (0.05, Grade::Tactical),
+        (0.26, Grade::IndustrialMems),
+    ] {
+        let log = white_log(arw, 0.05, 60.0, 100.0);
+        let e = estimate_grade(&log, earth.omega_ie, g);
+        assert_eq!(e.by_noise, grade, "ARW {arw}: {e:?}");
+        // the first-difference density is the simulated one within 5 % (6000 samples)
+        assert!((e.arw / DEG_PER_SQRT_H / arw - 1.0).abs() < 0.05, "{e:?}");
+    }
+    let mut log = white_log(0.05, 0.05, 60.0, 100.0);
+    for s in &mut log.samples {
+        s.gyro += Vector3::new(1500.0, 0.0, 0.0) * DEG_PER_H;
+    }
+    let e = estimate_grade(&log, earth.omega_ie, g);
+    assert_eq!(e.by_noise, Grade::Tactical);
+    assert_eq!(e.by_bias, Grade::IndustrialMems);
+    assert_eq!(e.grade, Grade::IndustrialMems);
+    // the floor |ω̄_x| − Ω ≥ 1500 − 2Ω (the Earth-rate projection is at most Ω), noise aside
+    assert!(e.gyro_bias_floor > 1465.0 * DEG_PER_H, "{e:?}");
+}
