@@ -597,7 +597,7 @@ pub fn windows_group(log: &ImuLog, windows: &[(usize, usize)]) -> Result<QuietGr
             .map_err(imu_err)?;
         if !c.unchanged() {
             return Err(AlignError::Config(format!(
-                "windows {} and {} differ in attitude (tilt {:.4}°, threshold {:.4}°; rotation                  between them {:.4}°, threshold {:.4}°): they cannot be used together — align                  each on its own",
+                "windows {} and {} differ in attitude (tilt {:.4}°, threshold {:.4}°; rotation between them {:.4}°, threshold {:.4}°): they cannot be used together — align each on its own",
                 k + 1,
                 k + 2,
                 c.tilt / taraz_imu::units::DEG,
