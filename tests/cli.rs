@@ -246,7 +246,13 @@ fn rfu_log_remapped_with_axes_rfu_matches_the_frd_original() {
     assert_eq!(a["attitude_deg"], b["attitude_deg"]);
     // And without the remap the given attitude disagrees with the accelerometers: refused
     // (sanity check `attitude-tilt`, exit 2), so the test can fail.
-    let c = taraz().arg("align").arg(&rfu).args(SITE).args(args).output().unwrap();
+    let c = taraz()
+        .arg("align")
+        .arg(&rfu)
+        .args(SITE)
+        .args(args)
+        .output()
+        .unwrap();
     assert_eq!(c.status.code(), Some(2));
     assert!(String::from_utf8_lossy(&c.stderr).contains("[attitude-tilt]"));
 }

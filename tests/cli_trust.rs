@@ -212,7 +212,10 @@ fn a_given_attitude_off_the_accelerometers_is_refused() {
 #[test]
 fn a_swaying_log_is_refused_saying_what_it_saw() {
     let dir = TempDir::new().unwrap();
-    let sway = Sway::new(Vector3::new(2.0 * DEG, 0.0, 0.0), Vector3::new(8.0, 8.0, 8.0));
+    let sway = Sway::new(
+        Vector3::new(2.0 * DEG, 0.0, 0.0),
+        Vector3::new(8.0, 8.0, 8.0),
+    );
     let log = sim(tactical(), attitude(), 120.0, 7)
         .with_sway(sway)
         .run()
@@ -224,7 +227,11 @@ fn a_swaying_log_is_refused_saying_what_it_saw() {
         assert!(r.stderr.contains("moves throughout"), "{}", r.stderr);
         assert!(r.stderr.contains("--method inertial"), "{}", r.stderr);
         let num_after = |key: &str| -> f64 {
-            let i = r.stderr.find(key).unwrap_or_else(|| panic!("{key}: {}", r.stderr)) + key.len();
+            let i = r
+                .stderr
+                .find(key)
+                .unwrap_or_else(|| panic!("{key}: {}", r.stderr))
+                + key.len();
             let s: String = r.stderr[i..]
                 .chars()
                 .take_while(|c| c.is_ascii_digit() || *c == '.')
@@ -288,12 +295,20 @@ fn quiet_spans_split_by_bursts_are_joined() {
     let r = align(&p, &["--auto-window"]);
     assert!(r.code == 0, "{}", r.stderr);
     let j = r.json.unwrap();
-    assert_eq!(j["quiet_spans_s"].as_array().unwrap().len(), 3, "{}", j["quiet_spans_s"]);
+    assert_eq!(
+        j["quiet_spans_s"].as_array().unwrap().len(),
+        3,
+        "{}",
+        j["quiet_spans_s"]
+    );
     let used = j["spans_used_s"].as_array().unwrap();
     assert_eq!(used.len(), 3, "{}", j["spans_used_s"]);
     let samples = j["samples_used"].as_u64().unwrap();
     // each burst plus the detector's 1-s windows around it costs < 8 s
-    assert!(samples > 28_400 && samples < 29_700, "samples used {samples}");
+    assert!(
+        samples > 28_400 && samples < 29_700,
+        "samples used {samples}"
+    );
     for (k, name) in ["roll", "pitch"].iter().enumerate() {
         let est = j["attitude_deg"][name].as_f64().unwrap();
         let s = j["attitude_sigma_deg"][name].as_f64().unwrap();
@@ -306,7 +321,12 @@ fn quiet_spans_split_by_bursts_are_joined() {
     let j = r.json.unwrap();
     assert_eq!(j["spans_used_s"].as_array().unwrap().len(), 2);
     // a moving-base method takes one continuous log only
-    let r = align(&p, &["--method", "inertial", "--window", "0:99", "--window", "106:199"]);
+    let r = align(
+        &p,
+        &[
+            "--method", "inertial", "--window", "0:99", "--window", "106:199",
+        ],
+    );
     assert_eq!(r.code, 2);
     assert!(r.stderr.contains("static methods only"), "{}", r.stderr);
 }
@@ -340,7 +360,10 @@ fn a_real_move_between_spans_is_not_joined() {
     assert!(j["quiet_spans_s"].as_array().unwrap().len() >= 2);
     let used = j["spans_used_s"].as_array().unwrap();
     assert_eq!(used.len(), 1, "{used:?}");
-    assert!(used[0][1].as_f64().unwrap() <= 150.5, "the longer (first) span: {used:?}");
+    assert!(
+        used[0][1].as_f64().unwrap() <= 150.5,
+        "the longer (first) span: {used:?}"
+    );
     let r = align(&p, &["--window", "0:149", "--window", "157:270"]);
     assert_eq!(r.code, 2);
     assert!(r.stderr.contains("differ in attitude"), "{}", r.stderr);
@@ -371,7 +394,10 @@ fn rlg_like_log_with_grade_navigation_is_accepted_whole() {
     let j = r.json.unwrap();
     assert_eq!(j["settings"]["span_selection"], "whole log");
     assert_eq!(j["samples_used"].as_u64().unwrap(), 44_900);
-    assert!(j["settings"]["noise"].as_str().unwrap().contains("from the data"));
+    assert!(j["settings"]["noise"]
+        .as_str()
+        .unwrap()
+        .contains("from the data"));
     // the preset's priors: gyro bias ≈ 0.0042 °/h (0.003 turn-on ⊕ 0.003 instability)
     let pg = j["settings"]["prior_gyro_bias_deg_h"].as_f64().unwrap();
     assert!(pg < 0.01, "{pg}");
@@ -425,5 +451,8 @@ fn traditional_is_stable_on_600_s_of_mems() {
             }
         }
     }
-    assert!(checked >= 3, "vertical accel and two gyro biases are observable");
+    assert!(
+        checked >= 3,
+        "vertical accel and two gyro biases are observable"
+    );
 }

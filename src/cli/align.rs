@@ -15,8 +15,8 @@ use taraz_align::policy::{
     choose_span, config_for_log, estimate_grade, methods_for, priors_for, require_static,
     windows_group, LogOptions, NoiseSource, SpanOptions,
 };
-use taraz_align::sanity::{check_log, SanityContext};
 use taraz_align::report::MethodReport;
+use taraz_align::sanity::{check_log, SanityContext};
 use taraz_align::{align_methods, AlignError, Method};
 use taraz_earth::Geodetic;
 use taraz_imu::units::{DEG, DEG_PER_H, DEG_PER_SQRT_H, MICRO_G, MPS_PER_SQRT_H};
@@ -194,7 +194,8 @@ fn select_span(log: &ImuLog, args: &AlignArgs) -> Result<Selection, CliError> {
                 quiet: Vec::new(),
             });
         }
-        let group = windows_group(log, &ranges).map_err(|e| CliError::usage(format!("--window: {e}")))?;
+        let group =
+            windows_group(log, &ranges).map_err(|e| CliError::usage(format!("--window: {e}")))?;
         return Ok(Selection {
             log: group.joined_log(log),
             how: "several --window (joined)",
@@ -207,8 +208,14 @@ fn select_span(log: &ImuLog, args: &AlignArgs) -> Result<Selection, CliError> {
             min_quiet: args.min_quiet,
             ..SpanOptions::default()
         };
-        let choice = choose_span(log, &opts).map_err(|e| CliError::usage(format!("--auto-window: {e}")))?;
-        let quiet = choice.report.quiet.iter().map(|q| (q.start, q.stop)).collect();
+        let choice =
+            choose_span(log, &opts).map_err(|e| CliError::usage(format!("--auto-window: {e}")))?;
+        let quiet = choice
+            .report
+            .quiet
+            .iter()
+            .map(|q| (q.start, q.stop))
+            .collect();
         let best = &choice.groups[0];
         let how = if choice.whole {
             "auto-window (whole log is quiet)"
@@ -355,7 +362,8 @@ pub fn run(args: &AlignArgs) -> Result<(), CliError> {
             mode: mode.clone(),
             prior_accel_bias: priors.accel_bias,
         };
-        check_log(&full, &sc).map_err(|e| CliError::from(e).context(&args.input.log.display().to_string()))?
+        check_log(&full, &sc)
+            .map_err(|e| CliError::from(e).context(&args.input.log.display().to_string()))?
     };
     let checks = StaticChecks {
         gravity: taraz_earth::normal_gravity(position.lat, position.height),

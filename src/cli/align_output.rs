@@ -7,8 +7,8 @@ use std::path::Path;
 use nalgebra::Matrix3;
 use serde_json::{json, Value};
 use taraz_align::policy::{DataNoise, GradeEstimate, NoiseOrigin};
-use taraz_align::AlignWarning;
 use taraz_align::report::{euler_sigma, MethodReport};
+use taraz_align::AlignWarning;
 use taraz_align::{AlignError, Method};
 use taraz_imu::units::{DEG, DEG_PER_H, DEG_PER_SQRT_H, MICRO_G, MPS_PER_SQRT_H};
 use taraz_sins::Attitude;
@@ -168,10 +168,18 @@ pub fn print_report(ctx: &Context, outcomes: &[Outcome]) {
         ctx.how
     );
     if !ctx.quiet.is_empty() {
-        println!("  quiet spans found ({}): {}", ctx.quiet.len(), spans_text(&ctx.quiet));
+        println!(
+            "  quiet spans found ({}): {}",
+            ctx.quiet.len(),
+            spans_text(&ctx.quiet)
+        );
     }
     if ctx.used.len() > 1 {
-        println!("  spans used together ({}): {}", ctx.used.len(), spans_text(&ctx.used));
+        println!(
+            "  spans used together ({}): {}",
+            ctx.used.len(),
+            spans_text(&ctx.used)
+        );
     }
     println!("  methods: {}", ctx.why);
     let g = &ctx.grade;

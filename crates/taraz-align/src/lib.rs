@@ -42,8 +42,8 @@ pub mod policy;
 pub mod proposed;
 pub mod report;
 pub mod result;
-pub mod sanity;
 mod rot;
+pub mod sanity;
 pub mod traditional;
 pub mod two_position;
 

@@ -6,9 +6,9 @@
 //! Every rule is a small function with its own test in `tests/policy.rs`;
 //! [`config_for_log`] composes them. SI units throughout.
 
+use nalgebra::Vector3;
 use taraz_earth::Geodetic;
 use taraz_imu::allan::{allan_deviation, AllanOptions};
-use nalgebra::Vector3;
 use taraz_imu::detect::{
     detect_static, merge_quiet, motion_summary, DetectorOptions, MergeOptions, QuietGroup,
     StaticReport,
@@ -426,7 +426,10 @@ pub fn estimate_grade(log: &ImuLog, omega_ie: f64, gravity: f64) -> GradeEstimat
         log.mean_gyro().unwrap_or_default(),
         log.mean_accel().unwrap_or_default(),
     );
-    let gyro_bias_floor = w.iter().map(|x| (x.abs() - omega).max(0.0)).fold(0.0, f64::max);
+    let gyro_bias_floor = w
+        .iter()
+        .map(|x| (x.abs() - omega).max(0.0))
+        .fold(0.0, f64::max);
     let noise = arw / log.duration().max(1e-9).sqrt();
     let by_bias = presets
         .iter()
@@ -522,7 +525,15 @@ pub fn choose_span(log: &ImuLog, opts: &SpanOptions) -> Result<SpanChoice, Align
         ..MergeOptions::default()
     };
     let groups = if whole {
-        merge_quiet(log, &report, &MergeOptions { min_quiet: 0.0, ..merge }).map_err(imu_err)?
+        merge_quiet(
+            log,
+            &report,
+            &MergeOptions {
+                min_quiet: 0.0,
+                ..merge
+            },
+        )
+        .map_err(imu_err)?
     } else {
         merge_quiet(log, &report, &merge).map_err(imu_err)?
     };

@@ -68,7 +68,11 @@ pub fn time_units(log: &ImuLog) -> Result<(), AlignError> {
     if !(dt.is_finite() && dt > 0.0) || 1.0 / dt >= RATE_RANGE.0 {
         return Ok(());
     }
-    for (unit, factor) in [("milliseconds", 1e-3), ("microseconds", 1e-6), ("nanoseconds", 1e-9)] {
+    for (unit, factor) in [
+        ("milliseconds", 1e-3),
+        ("microseconds", 1e-6),
+        ("nanoseconds", 1e-9),
+    ] {
         let rate = 1.0 / (dt * factor);
         if (RATE_RANGE.0..=RATE_RANGE.1).contains(&rate) {
             return Err(implausible(
@@ -336,7 +340,10 @@ mod tests {
     #[test]
     fn a_good_log_passes_clean() {
         let log = rest(&level(), 2000, 0.01, Vector3::zeros());
-        assert_eq!(check_log(&log, &ctx(Mode::UnknownAttitude)).unwrap(), vec![]);
+        assert_eq!(
+            check_log(&log, &ctx(Mode::UnknownAttitude)).unwrap(),
+            vec![]
+        );
     }
 
     /// ms time stamps: 100 Hz data stamped in ms has dt = 10 "s".
@@ -351,7 +358,10 @@ mod tests {
         assert!(e.to_string().contains("milliseconds"), "{e}");
         assert_eq!(code(e), "time-units");
         log.dt = 1e4; // µs stamps of 100 Hz data
-        assert!(time_units(&log).unwrap_err().to_string().contains("microseconds"));
+        assert!(time_units(&log)
+            .unwrap_err()
+            .to_string()
+            .contains("microseconds"));
         log.dt = 0.1; // a genuine 10 Hz log is fine
         assert!(time_units(&log).is_ok());
     }
@@ -361,7 +371,10 @@ mod tests {
         let flipped = Attitude::from_euler(180.0 * DEG, 0.0, 0.0);
         let log = rest(&flipped, 2000, 0.01, Vector3::zeros());
         let w = check_log(&log, &ctx(Mode::UnknownAttitude)).unwrap();
-        let up = w.iter().find(|w| w.code == "gravity-up").expect("gravity-up");
+        let up = w
+            .iter()
+            .find(|w| w.code == "gravity-up")
+            .expect("gravity-up");
         assert!(up.message.contains("--axes rfu"));
         // a level FRD log has f_z < 0: no warning
         assert!(gravity_axis(&Vector3::new(0.1, 0.0, -9.8)).is_none());
@@ -406,7 +419,12 @@ mod tests {
         assert_eq!(w.len(), 1, "{w:?}");
         assert_eq!(w[0].code, "latitude-mismatch");
         // a MEMS-size gyro bias (1500 °/h): cannot tell, no finding
-        let mut mems = rest(&level(), 2000, 0.01, Vector3::new(1500.0, -900.0, 400.0) * DEG_PER_H);
+        let mut mems = rest(
+            &level(),
+            2000,
+            0.01,
+            Vector3::new(1500.0, -900.0, 400.0) * DEG_PER_H,
+        );
         // MEMS white noise: ≈ 2 °/√h at 100 Hz is ≈ 6e-3 rad/s per sample
         for (k, s) in mems.samples.iter_mut().enumerate() {
             s.gyro += Vector3::repeat(if k % 2 == 0 { 5e-3 } else { -5e-3 });

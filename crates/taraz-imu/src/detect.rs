@@ -555,8 +555,14 @@ impl QuietGroup {
 fn diff_noise(log: &ImuLog, first: usize, end: usize) -> (f64, f64) {
     let w = &log.samples[first..end];
     let k = (w.len().max(2) - 1) as f64;
-    let g = w.windows(2).map(|p| (p[1].gyro - p[0].gyro).norm_squared()).sum::<f64>();
-    let a = w.windows(2).map(|p| (p[1].accel - p[0].accel).norm_squared()).sum::<f64>();
+    let g = w
+        .windows(2)
+        .map(|p| (p[1].gyro - p[0].gyro).norm_squared())
+        .sum::<f64>();
+    let a = w
+        .windows(2)
+        .map(|p| (p[1].accel - p[0].accel).norm_squared())
+        .sum::<f64>();
     (g / (6.0 * k), a / (6.0 * k))
 }
 
@@ -589,14 +595,21 @@ pub fn attitude_change(
     let (na, nb) = ((a.end - a.first) as f64, (b.end - b.first) as f64);
     let (ga, aa) = diff_noise(log, a.first, a.end);
     let (gb, ab) = diff_noise(log, b.first, b.end);
-    let (var_g, var_a) = ((ga * na + gb * nb) / (na + nb), (aa * na + ab * nb) / (na + nb));
-    let (fa, fb) = (mean_range(log, a.first, a.end, false), mean_range(log, b.first, b.end, false));
+    let (var_g, var_a) = (
+        (ga * na + gb * nb) / (na + nb),
+        (aa * na + ab * nb) / (na + nb),
+    );
+    let (fa, fb) = (
+        mean_range(log, a.first, a.end, false),
+        mean_range(log, b.first, b.end, false),
+    );
     let tilt = fa.angle(&fb);
     let g = 0.5 * (fa.norm() + fb.norm());
     let tilt_sigma = (var_a * (1.0 / na + 1.0 / nb)).sqrt() / g.max(f64::MIN_POSITIVE);
     let k2 = chi2_upper(2.0, false_alarm)?.sqrt();
     let k3 = chi2_upper(3.0, false_alarm)?.sqrt();
-    let w_ref = (mean_range(log, a.first, a.end, true) * na + mean_range(log, b.first, b.end, true) * nb)
+    let w_ref = (mean_range(log, a.first, a.end, true) * na
+        + mean_range(log, b.first, b.end, true) * nb)
         / (na + nb);
     let dt = log.dt;
     let mut q = nalgebra::UnitQuaternion::identity();
@@ -628,7 +641,11 @@ pub fn merge_quiet(
         }
     }
     let mut groups: Vec<QuietGroup> = Vec::new();
-    for q in report.quiet.iter().filter(|q| q.duration() >= opts.min_quiet && q.end - q.first >= 2) {
+    for q in report
+        .quiet
+        .iter()
+        .filter(|q| q.duration() >= opts.min_quiet && q.end - q.first >= 2)
+    {
         if let Some(g) = groups.last_mut() {
             let last = g.spans[g.spans.len() - 1];
             if q.start - last.stop <= opts.max_gap {
@@ -655,9 +672,17 @@ pub fn merge_quiet(
 pub fn resolution(log: &ImuLog, gyro: bool) -> Vector3<f64> {
     Vector3::from_fn(|i, _| {
         let v = |s: &crate::sample::ImuSample| if gyro { s.gyro[i] } else { s.accel[i] };
-        let steps: Vec<f64> = log.samples.windows(2).map(|p| (v(&p[1]) - v(&p[0])).abs()).collect();
+        let steps: Vec<f64> = log
+            .samples
+            .windows(2)
+            .map(|p| (v(&p[1]) - v(&p[0])).abs())
+            .collect();
         let zeros = steps.iter().filter(|d| **d == 0.0).count();
-        let q = steps.iter().copied().filter(|d| *d > 0.0).fold(f64::INFINITY, f64::min);
+        let q = steps
+            .iter()
+            .copied()
+            .filter(|d| *d > 0.0)
+            .fold(f64::INFINITY, f64::min);
         if !q.is_finite() || zeros * 20 < steps.len() {
             return 0.0;
         }
