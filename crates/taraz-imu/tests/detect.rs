@@ -164,3 +164,89 @@ fn pulse_quantised_rlg_at_rest_is_quiet() {
         worst(&|w| w.accel_mean)
     );
 }
+
+fn tactical_site_log(yaw_deg: f64, duration: f64, seed: u64) -> Scenario {
+    Scenario::new(
+        Geodetic::from_degrees(34.246, 58.0, 380.0),
+        Attitude::from_euler(0.0, 0.0, yaw_deg * DEG),
+        duration,
+        100.0,
+        ImuErrorSpec::white_noise(0.05, 0.05),
+        seed,
+    )
+}
+
+/// Quiet spans split by sway bursts that return to the base attitude are joined (tilt and
+/// gyro-integrated rotation across each gap within their noise thresholds); a 30° turn
+/// about the vertical between two spans is not (only the rotation test sees it).
+#[test]
+fn quiet_spans_join_across_bursts_but_not_across_a_turn() {
+    use taraz_imu::detect::{merge_quiet, MergeOptions};
+    let amp = Vector3::new(1.0, 0.5, 0.8) * DEG;
+    let per = Vector3::new(1.0, 1.3, 0.9);
+    let log = tactical_site_log(30.0, 200.0, 21)
+        .with_sway(Sway::burst(amp, per, 60.0, 64.0))
+        .with_sway(Sway::burst(amp, per, 130.0, 133.0))
+        .run()
+        .unwrap();
+    let report = detect_static(&log, &DetectorOptions::default()).unwrap();
+    assert_eq!(report.quiet.len(), 3, "{:?}", report.disturbed);
+    let groups = merge_quiet(&log, &report, &MergeOptions::default()).unwrap();
+    assert_eq!(groups.len(), 1);
+    assert_eq!(groups[0].spans.len(), 3);
+    for j in &groups[0].joins {
+        assert!(j.unchanged(), "{j:?}");
+    }
+    let joined = groups[0].joined_log(&log);
+    assert_eq!(joined.len(), groups[0].samples());
+    // re-stamped at the nominal interval
+    let last = joined.samples[joined.len() - 1].t - joined.samples[0].t;
+    assert!((last - (joined.len() - 1) as f64 * log.dt).abs() < 1e-9);
+
+    // two spans, 5 s turning at 6 °/s about body z (down for a level body) between them
+    let a = tactical_site_log(30.0, 100.0, 22).run().unwrap();
+    let gap = tactical_site_log(30.0, 5.0, 23).run().unwrap();
+    let b = tactical_site_log(60.0, 100.0, 24).run().unwrap();
+    let mut samples = a.samples.clone();
+    samples.extend(gap.samples.iter().map(|s| {
+        let mut s = *s;
+        s.gyro[2] += 6.0 * DEG;
+        s
+    }));
+    samples.extend(b.samples.iter().copied());
+    for (k, s) in samples.iter_mut().enumerate() {
+        s.t = k as f64 * a.dt;
+    }
+    let moved = taraz_imu::ImuLog::new(samples, a.dt).unwrap();
+    let report = detect_static(&moved, &DetectorOptions::default()).unwrap();
+    let groups = merge_quiet(&moved, &report, &MergeOptions::default()).unwrap();
+    assert_eq!(groups.len(), 2, "{groups:?}");
+    let (x, y) = (groups[0].spans[0], groups[1].spans[0]);
+    let (first, second) = if x.start < y.start { (x, y) } else { (y, x) };
+    let c = taraz_imu::detect::attitude_change(&moved, &first, &second, 1e-6, 2.0).unwrap();
+    // the turn is seen by the gyros, not by the tilt; the removed mean rate mixes the
+    // Earth rate at both headings, ≤ Ω·5 s ≈ 0.021° over the gap, plus white noise
+    assert!((c.rotation / DEG - 30.0).abs() < 0.03, "{c:?}");
+    assert!(c.tilt <= c.tilt_threshold, "{c:?}");
+}
+
+/// The motion summary of a continuous sway: peak rate 2π·A/P on the swaying axis and the
+/// period P (block averaging over 0.1 s and the noise change them by < 3 %).
+#[test]
+fn motion_summary_gives_the_sway_rate_and_period() {
+    let log = tactical_site_log(0.0, 60.0, 25)
+        .with_sway(Sway::new(
+            Vector3::new(0.0, 3.0 * DEG, 0.0),
+            Vector3::new(5.0, 5.0, 5.0),
+        ))
+        .run()
+        .unwrap();
+    let m = taraz_imu::detect::motion_summary(&log).unwrap();
+    assert_eq!(m.axis, 1);
+    let peak = 2.0 * std::f64::consts::PI * 3.0 * DEG / 5.0;
+    assert!((m.rate_amplitude / peak - 1.0).abs() < 0.03, "{m:?}");
+    assert!(
+        (m.dominant_period.unwrap() / 5.0 - 1.0).abs() < 0.03,
+        "{m:?}"
+    );
+}
