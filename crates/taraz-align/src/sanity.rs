@@ -204,8 +204,14 @@ fn gyro_checks(
     }
     // a gyro whose noise is navigation or tactical grade has a bias of at most a few °/h
     let good = matches!(grade.by_noise, Grade::Navigation | Grade::Tactical);
-    let bias_bound = 100.0 * grade_bias(grade.by_noise).max(0.1 * DEG_PER_H);
-    if good && rate - omega > bias_bound.max(10.0 * omega) {
+    // the largest bias a gyro of this noise class plausibly has: navigation-class noise
+    // (RLG, FOG) max(10 Ω, 100 σ_b) ≈ 150 °/h; tactical-class noise also covers high-end
+    // MEMS (ARW ≈ 0.1 °/√h, initial bias up to ≈ 0.05-0.1 °/s): 1 °/s
+    let bias_bound = match grade.by_noise {
+        Grade::Navigation => (100.0 * grade_bias(Grade::Navigation)).max(10.0 * omega),
+        _ => DEG,
+    };
+    if good && rate - omega > bias_bound {
         let turn = 360.0 / (rate / DEG);
         return Err(implausible(
             "rotating",
@@ -441,6 +447,29 @@ mod tests {
         assert!(e.to_string().contains("--method inertial"), "{e}");
         assert!(e.to_string().contains("36.0 s"), "{e}");
         assert_eq!(code(e), "rotating");
+    }
+
+    /// Tactical-class noise (≈ 0.05 °/√h: 1.45e-4 rad/s per sample at 100 Hz): a 0.1 °/s
+    /// bias (high-end MEMS) is not a turn, 10 °/s is.
+    #[test]
+    fn a_tactical_noise_gyro_may_have_a_mems_bias_but_not_a_turn() {
+        let dither = |log: &mut ImuLog| {
+            for (k, s) in log.samples.iter_mut().enumerate() {
+                s.gyro += Vector3::repeat(if k % 2 == 0 { 1.45e-4 } else { -1.45e-4 });
+            }
+        };
+        let c = ctx(Mode::UnknownAttitude);
+        let mut biased = rest(&level(), 2000, 0.01, Vector3::new(0.1, -0.05, 0.0) * DEG);
+        dither(&mut biased);
+        let g = c.earth.gravity(c.position.lat, c.position.height);
+        assert_eq!(
+            estimate_grade(&biased, c.earth.omega_ie, g).by_noise,
+            Grade::Tactical
+        );
+        assert!(check_log(&biased, &c).is_ok());
+        let mut turning = rest(&level(), 2000, 0.01, Vector3::new(0.0, 0.0, 10.0) * DEG);
+        dither(&mut turning);
+        assert_eq!(code(check_log(&turning, &c).unwrap_err()), "rotating");
     }
 
     /// `--attitude 180,0,0` on a level log: error; the true attitude passes.
