@@ -242,6 +242,15 @@ pub fn config_for_log(
         }
         NoiseSource::FromData => {
             let (arw, vrw) = seen.max();
+            for (what, v, flags) in [("gyro", arw, "--arw"), ("accelerometer", vrw, "--vrw")] {
+                if !(v.is_finite() && v > 0.0) {
+                    return Err(AlignError::Config(format!(
+                        "the {what} output of the log is constant (no white noise to take the \
+                         filter noise from: an output quantised coarser than its signal?); give \
+                         the noise with --arw and --vrw ({flags} from the datasheet)"
+                    )));
+                }
+            }
             let origin = if seen.from_allan {
                 NoiseOrigin::Allan
             } else {

@@ -265,6 +265,17 @@ fn config_for_log_sets_noise_priors_and_timing() {
         Err(AlignError::Config(m)) => assert!(m.contains("noise.vrw"), "{m}"),
         other => panic!("{other:?}"),
     }
+    // a constant gyro output (quantised coarser than the signal): no noise to take
+    let mut flat = log.clone();
+    for s in &mut flat.samples {
+        s.gyro = Vector3::zeros();
+    }
+    match config_for_log(&flat, site(), Mode::UnknownAttitude, &opts) {
+        Err(AlignError::Config(m)) => {
+            assert!(m.contains("gyro output") && m.contains("--arw"), "{m}")
+        }
+        other => panic!("{other:?}"),
+    }
 }
 
 #[test]
