@@ -21,6 +21,7 @@ use taraz_sins::Attitude;
 
 use super::align_output::{plot_data, print_report, to_json, Context, Outcome, Truth};
 use super::cli_error::{require_extension, CliError};
+use super::common::{attitude_deg, finite_in, limits, positive_up_to};
 pub use super::log_args::LogArgs;
 use super::outputs::{check_distinct, Outputs};
 use super::plot;
@@ -32,27 +33,28 @@ pub struct AlignArgs {
     #[command(flatten)]
     pub input: LogArgs,
     /// Latitude of the IMU, degrees (north positive).
-    #[arg(long, allow_hyphen_values = true)]
+    #[arg(long, allow_hyphen_values = true, value_parser = finite_in(limits::LAT_DEG.0, limits::LAT_DEG.1, "degrees"))]
     pub lat: f64,
     /// Longitude, degrees (east positive).
-    #[arg(long, allow_hyphen_values = true)]
+    #[arg(long, allow_hyphen_values = true, value_parser = finite_in(limits::LON_DEG.0, limits::LON_DEG.1, "degrees"))]
     pub lon: f64,
     /// Ellipsoidal height, m.
-    #[arg(long, allow_hyphen_values = true)]
+    #[arg(long, allow_hyphen_values = true, value_parser = finite_in(limits::HEIGHT_M.0, limits::HEIGHT_M.1, "m"))]
     pub height: f64,
     /// Aligner: coarse (analytic, eq. 17-22), traditional (15-state EKF, eq. 16),
     /// proposed (bias means + 6-state EKF, eq. 23-25) or all.
     #[arg(long, default_value = "proposed", value_parser = ["coarse", "traditional", "proposed", "inertial-coarse", "inertial", "two-position", "all", "auto"])]
     pub method: String,
     /// Known attitude ROLL,PITCH,YAW in degrees (calibration mode: every bias observable).
-    #[arg(long, value_name = "ROLL,PITCH,YAW", allow_hyphen_values = true)]
+    #[arg(long, value_name = "ROLL,PITCH,YAW", allow_hyphen_values = true, value_parser = attitude_deg)]
     pub attitude: Option<String>,
     /// 1σ accuracy of --attitude, degrees.
     #[arg(
         long,
         value_name = "DEG",
         default_value_t = 0.01,
-        requires = "attitude"
+        requires = "attitude",
+        value_parser = positive_up_to(limits::ATTITUDE_SIGMA_DEG, "degrees")
     )]
     pub attitude_sigma: f64,
     /// Filter noise from a grade preset: navigation, tactical, industrial-mems, consumer-mems.
@@ -63,6 +65,7 @@ pub struct AlignArgs {
         long,
         value_name = "DEG_SQRT_H",
         requires = "vrw",
+        value_parser = positive_up_to(limits::ARW_DEG_SQRT_H, "°/√h"),
         conflicts_with = "noise_from_data"
     )]
     pub arw: Option<f64>,
@@ -71,6 +74,7 @@ pub struct AlignArgs {
         long,
         value_name = "M_S_SQRT_H",
         requires = "arw",
+        value_parser = positive_up_to(limits::VRW_M_S_SQRT_H, "m/s/√h"),
         conflicts_with = "noise_from_data"
     )]
     pub vrw: Option<f64>,
@@ -78,10 +82,10 @@ pub struct AlignArgs {
     #[arg(long)]
     pub noise_from_data: bool,
     /// Prior 1σ of the accelerometer biases, µg (default: from --grade, else 2000).
-    #[arg(long, value_name = "UG")]
+    #[arg(long, value_name = "UG", value_parser = positive_up_to(limits::ACCEL_BIAS_UG, "µg"))]
     pub prior_accel_bias: Option<f64>,
     /// Prior 1σ of the gyro biases, °/h (default: from --grade, else 10).
-    #[arg(long, value_name = "DEG_H")]
+    #[arg(long, value_name = "DEG_H", value_parser = positive_up_to(limits::GYRO_BIAS_DEG_H, "°/h"))]
     pub prior_gyro_bias: Option<f64>,
     /// Use the samples with START <= t <= END (s, the log's time stamps).
     #[arg(long, value_name = "START:END", conflicts_with = "auto_window")]

@@ -10,6 +10,7 @@ use taraz_imu::allan::{allan_log, AllanCurve, AllanOptions, NoiseFit};
 use taraz_imu::spec::units::{DEG, DEG_PER_H, MICRO_G};
 
 use super::cli_error::{require_extension, CliError};
+use super::common::{count_in, limits};
 use super::log_args::LogArgs;
 use super::outputs::{check_distinct, Outputs};
 use super::plot::{self, AllanPlot, AllanSeries};
@@ -21,7 +22,8 @@ pub struct AllanArgs {
     #[command(flatten)]
     pub input: LogArgs,
     /// τ points per decade.
-    #[arg(long, default_value_t = 10)]
+    #[arg(long, default_value_t = 10,
+          value_parser = count_in(limits::POINTS_PER_DECADE.0, limits::POINTS_PER_DECADE.1))]
     pub points_per_decade: usize,
     /// Log-log plot of the deviations with the fitted slopes (PNG or SVG by extension).
     #[arg(long, value_name = "FILE")]

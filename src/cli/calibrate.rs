@@ -11,6 +11,7 @@ use taraz_calib::{calibrate, CalibOptions, CalibrationReport, InputUnits};
 use taraz_imu::spec::units::{DEG, MILLI_G};
 
 use super::cli_error::{require_extension, CliError};
+use super::common::{finite_in, limits, positive_up_to};
 use super::log_args::LogArgs as Log;
 use super::log_args::LogArgs;
 use super::outputs::{check_distinct, Outputs};
@@ -23,31 +24,37 @@ pub struct CalibrateArgs {
     #[command(flatten)]
     pub input: LogArgs,
     /// Local gravity (m/s²); default: WGS-84 normal gravity at --lat/--height.
-    #[arg(long, value_name = "G", conflicts_with_all = ["lat", "height"])]
+    #[arg(long, value_name = "G", conflicts_with_all = ["lat", "height"],
+          value_parser = finite_in(limits::GRAVITY_M_S2.0, limits::GRAVITY_M_S2.1, "m/s²"))]
     pub gravity: Option<f64>,
     /// Latitude (degrees) for normal gravity.
-    #[arg(long, value_name = "DEG", allow_hyphen_values = true)]
+    #[arg(long, value_name = "DEG", allow_hyphen_values = true,
+          value_parser = finite_in(limits::LAT_DEG.0, limits::LAT_DEG.1, "degrees"))]
     pub lat: Option<f64>,
     /// Height above the ellipsoid (m) for normal gravity.
     #[arg(
         long,
         value_name = "M",
         default_value_t = 0.0,
-        allow_hyphen_values = true
+        allow_hyphen_values = true,
+        value_parser = finite_in(limits::HEIGHT_M.0, limits::HEIGHT_M.1, "m")
     )]
     pub height: f64,
     /// Length of the initial static interval at the start of the log (s).
-    #[arg(long, value_name = "S", default_value_t = 10.0)]
+    #[arg(long, value_name = "S", default_value_t = 10.0,
+          value_parser = positive_up_to(limits::INIT_STATIC_S, "s"))]
     pub init_static: f64,
     /// The log holds raw counts: give the nominal sensitivities with --accel-per-count and
     /// --gyro-per-count; scales are then fitted in SI per count, biases in counts.
     #[arg(long)]
     pub counts: bool,
     /// Nominal accelerometer sensitivity with --counts (m/s² per count).
-    #[arg(long, value_name = "X", requires = "counts")]
+    #[arg(long, value_name = "X", requires = "counts",
+          value_parser = positive_up_to(limits::PER_COUNT, "m/s² per count"))]
     pub accel_per_count: Option<f64>,
     /// Nominal gyro sensitivity with --counts (rad/s per count).
-    #[arg(long, value_name = "X", requires = "counts")]
+    #[arg(long, value_name = "X", requires = "counts",
+          value_parser = positive_up_to(limits::PER_COUNT, "rad/s per count"))]
     pub gyro_per_count: Option<f64>,
     /// Write the calibration as JSON to FILE (`-` for stdout, replacing the table).
     #[arg(long, value_name = "FILE|-")]

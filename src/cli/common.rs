@@ -23,16 +23,18 @@ pub struct ScenarioArgs {
     #[arg(long, default_value = "tactical")]
     pub grade: String,
     /// Duration, s.
-    #[arg(long, default_value_t = 600.0)]
+    #[arg(long, default_value_t = 600.0,
+          value_parser = finite_in(limits::DURATION_S.0, limits::DURATION_S.1, "s"))]
     pub duration: f64,
     /// Seed (first run's seed for the Monte-Carlo).
-    #[arg(long, default_value_t = 1)]
+    #[arg(long, default_value_t = 1, value_parser = seed())]
     pub seed: u64,
     /// known-attitude or unknown-attitude.
     #[arg(long, value_enum, default_value_t = ModeArg::KnownAttitude)]
     pub mode: ModeArg,
     /// Stated 1σ accuracy of the reference attitude, arcsec (known-attitude mode).
-    #[arg(long, default_value_t = 0.01)]
+    #[arg(long, default_value_t = 0.01,
+          value_parser = positive_up_to(limits::REF_SIGMA_ARCSEC, "arcsec"))]
     pub ref_sigma_arcsec: f64,
 }
 
@@ -99,4 +101,123 @@ pub fn mode_name(m: ModeArg) -> &'static str {
         ModeArg::KnownAttitude => "known-attitude",
         ModeArg::UnknownAttitude => "unknown-attitude",
     }
+}
+
+/// Accepted ranges of the numeric options, checked by clap value parsers (exit 2 with the
+/// option, the value and the range). Each limit and its reason is in docs/cli.md
+/// ("Accepted ranges").
+pub mod limits {
+    /// Geodetic latitude, degrees.
+    pub const LAT_DEG: (f64, f64) = (-90.0, 90.0);
+    /// Longitude, degrees: both the ±180 and the 0–360 conventions.
+    pub const LON_DEG: (f64, f64) = (-180.0, 360.0);
+    /// Ellipsoidal height, m: where the WGS-84 normal-gravity height series is stated
+    /// valid (taraz-earth, `normal_gravity`).
+    pub const HEIGHT_M: (f64, f64) = (-10_000.0, 20_000.0);
+    /// Roll, degrees.
+    pub const ROLL_DEG: (f64, f64) = (-180.0, 180.0);
+    /// Pitch, degrees.
+    pub const PITCH_DEG: (f64, f64) = (-90.0, 90.0);
+    /// Yaw (heading), degrees.
+    pub const YAW_DEG: (f64, f64) = (-180.0, 360.0);
+    /// 1σ of a known attitude, degrees (upper limit: the small-angle error model).
+    pub const ATTITUDE_SIGMA_DEG: f64 = 10.0;
+    /// Same in arcsec (`--ref-sigma-arcsec`).
+    pub const REF_SIGMA_ARCSEC: f64 = 36_000.0;
+    /// Gyro angle random walk, °/√h (consumer MEMS ≈ 0.3–3).
+    pub const ARW_DEG_SQRT_H: f64 = 100.0;
+    /// Accelerometer velocity random walk, m/s/√h (consumer MEMS ≈ 0.05–1).
+    pub const VRW_M_S_SQRT_H: f64 = 100.0;
+    /// Prior 1σ of the accelerometer biases, µg (1 g).
+    pub const ACCEL_BIAS_UG: f64 = 1.0e6;
+    /// Prior 1σ of the gyro biases, °/h (≈ 28 °/s).
+    pub const GYRO_BIAS_DEG_H: f64 = 1.0e5;
+    /// Simulated duration of `reproduce` / `monte-carlo`, s (10 s … one day).
+    pub const DURATION_S: (f64, f64) = (10.0, 86_400.0);
+    /// Local gravity, m/s² (Earth: 9.76–9.84 at the surface).
+    pub const GRAVITY_M_S2: (f64, f64) = (9.0, 10.5);
+    /// Initial static interval of `calibrate`, s (one day).
+    pub const INIT_STATIC_S: f64 = 86_400.0;
+    /// Nominal sensitivity with `--counts` (SI per count).
+    pub const PER_COUNT: f64 = 1.0e3;
+    /// Seeds: integers a JSON reader holds exactly (2^53).
+    pub const SEED_MAX: u64 = 1 << 53;
+    /// Monte-Carlo runs.
+    pub const RUNS: (u64, u64) = (2, 100_000);
+    /// Allan τ points per decade.
+    pub const POINTS_PER_DECADE: (u64, u64) = (1, 100);
+}
+
+/// The parsed number, or a message naming the text and the expected range.
+fn number(s: &str, range: &str) -> Result<f64, String> {
+    s.trim()
+        .parse::<f64>()
+        .map_err(|_| format!("'{s}' is not a number; expected {range}"))
+}
+
+/// Clap value parser: a finite number in the closed range `[lo, hi]` (`unit` names the
+/// unit in the message).
+pub fn finite_in(
+    lo: f64,
+    hi: f64,
+    unit: &'static str,
+) -> impl Fn(&str) -> Result<f64, String> + Clone + Send + Sync + 'static {
+    move |s: &str| {
+        let range = format!("a finite value in [{lo}, {hi}] {unit}");
+        let v = number(s, &range)?;
+        if v.is_finite() && (lo..=hi).contains(&v) {
+            Ok(v)
+        } else {
+            Err(format!("{v} is outside the accepted range: expected {range}"))
+        }
+    }
+}
+
+/// Clap value parser: a finite number in `(0, hi]`.
+pub fn positive_up_to(
+    hi: f64,
+    unit: &'static str,
+) -> impl Fn(&str) -> Result<f64, String> + Clone + Send + Sync + 'static {
+    move |s: &str| {
+        let range = format!("a finite value in (0, {hi}] {unit}");
+        let v = number(s, &range)?;
+        if v.is_finite() && v > 0.0 && v <= hi {
+            Ok(v)
+        } else {
+            Err(format!("{v} is outside the accepted range: expected {range}"))
+        }
+    }
+}
+
+/// Clap value parser: an integer in `[lo, hi]` (for counts such as `--runs`).
+pub fn count_in(lo: u64, hi: u64) -> clap::builder::RangedU64ValueParser<usize> {
+    clap::builder::RangedU64ValueParser::<usize>::new().range(lo..=hi)
+}
+
+/// Clap value parser of a seed: an integer in `[0, 2^53]`.
+pub fn seed() -> clap::builder::RangedU64ValueParser<u64> {
+    clap::builder::RangedU64ValueParser::<u64>::new().range(0..=limits::SEED_MAX)
+}
+
+/// Clap value parser of `ROLL,PITCH,YAW` in degrees: three finite numbers, roll and yaw
+/// in their ranges, pitch in [−90, 90]. Returns the text unchanged (the command parses it).
+pub fn attitude_deg(s: &str) -> Result<String, String> {
+    let parts: Vec<&str> = s.split(',').map(str::trim).collect();
+    if parts.len() != 3 {
+        return Err(format!(
+            "{} values, expected ROLL,PITCH,YAW in degrees",
+            parts.len()
+        ));
+    }
+    for ((name, (lo, hi)), p) in [
+        ("roll", limits::ROLL_DEG),
+        ("pitch", limits::PITCH_DEG),
+        ("yaw", limits::YAW_DEG),
+    ]
+    .into_iter()
+    .zip(&parts)
+    {
+        finite_in(lo, hi, "degrees")(p).map_err(|e| format!("{name}: {e}"))?;
+    }
+    Ok(s.to_string())
 }

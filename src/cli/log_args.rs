@@ -95,8 +95,36 @@ impl LogArgs {
                 "--columns and --increments apply to CSV logs; KF-GINS logs are always increments",
             ));
         }
+        self.check_applicable()?;
         opts.timing.allow_gaps = self.allow_gaps;
         Ok(opts)
+    }
+
+    /// Refuses unit options that the chosen format ignores (they would be recorded in the
+    /// JSON settings without having been applied).
+    fn check_applicable(&self) -> Result<(), CliError> {
+        let rate_units = [
+            ("--gyro-units", self.gyro_units.is_some()),
+            ("--accel-units", self.accel_units.is_some()),
+        ];
+        for (flag, given) in rate_units {
+            if !given {
+                continue;
+            }
+            if self.format == LogFormat::Kfgins {
+                return Err(CliError::usage(format!(
+                    "{flag} does not apply to --format kfgins: KF-GINS logs hold increments \
+                     (Δθ rad, Δv m/s); drop {flag} (Δθ in degrees: --angle-units deg)"
+                )));
+            }
+            if self.increments {
+                return Err(CliError::usage(format!(
+                    "{flag} does not apply with --increments: the columns hold Δθ and Δv \
+                     (m/s), not rates; drop {flag} (Δθ in degrees: --angle-units deg)"
+                )));
+            }
+        }
+        Ok(())
     }
 
     /// The input files, named as on the command line (for

@@ -13,7 +13,8 @@ use super::common::{arcsec, deg_h, ug, ScenarioArgs};
 #[derive(Debug, Clone, Args)]
 pub struct MonteCarloArgs {
     /// Number of runs (seeds seed, seed+1, …).
-    #[arg(long, default_value_t = 100)]
+    #[arg(long, default_value_t = 100,
+          value_parser = super::common::count_in(super::common::limits::RUNS.0, super::common::limits::RUNS.1))]
     pub runs: usize,
     /// Scenario options.
     #[command(flatten)]

@@ -9,14 +9,38 @@
 //!   temporaries are removed and no target is touched.
 //! * Targets that are not regular files (`-` for stdout, FIFOs, character devices such
 //!   as `/dev/null`) are written in place, never replaced by a rename.
+//! * Every temporary in existence is listed in a registry; on SIGINT/SIGTERM
+//!   ([`remove_temporaries`], called by the signal thread of `main`) they are removed
+//!   before the process ends, so an interrupted command leaves nothing behind.
 
 use std::fs;
 use std::io::{self, Seek, Write};
 use std::path::{Path, PathBuf};
+use std::sync::{Mutex, MutexGuard};
 
 use tempfile::NamedTempFile;
 
 use super::cli_error::CliError;
+
+/// Paths of the temporaries created and not yet renamed into place. Created and
+/// registered, and renamed and unregistered, under the lock, so the signal thread never
+/// misses a temporary nor removes a file already renamed over its target.
+static LIVE: Mutex<Vec<PathBuf>> = Mutex::new(Vec::new());
+
+fn live() -> MutexGuard<'static, Vec<PathBuf>> {
+    LIVE.lock().unwrap_or_else(|e| e.into_inner())
+}
+
+/// Removes every temporary output file still in existence, and keeps the registry locked
+/// so that no rename can follow: for the signal thread, which then ends the process.
+pub fn remove_temporaries() {
+    let guard = live();
+    for p in guard.iter() {
+        // Already gone (dropped on an error path): nothing to do.
+        let _ = fs::remove_file(p);
+    }
+    std::mem::forget(guard);
+}
 
 /// What a path names, for comparing files.
 #[derive(Debug, Clone, PartialEq, Eq)]
@@ -172,7 +196,12 @@ impl Outputs {
             // Like a newly created file (0666 less the umask), not tempfile's 0600.
             b.permissions(fs::Permissions::from_mode(0o666));
         }
-        let mut tmp = b.tempfile_in(&dir).map_err(cannot)?;
+        let mut tmp = {
+            let mut registry = live();
+            let tmp = b.tempfile_in(&dir).map_err(cannot)?;
+            registry.push(tmp.path().to_path_buf());
+            tmp
+        };
         if let Some(m) = existing {
             // A replaced file keeps its permissions.
             tmp.as_file()
@@ -227,13 +256,18 @@ impl Outputs {
                 Dest::Replace(_) => unreachable!("partitioned above"),
             }
         }
+        // The renames are quick: a signal waits for them (the registry lock), so the
+        // regular targets are replaced all together or not at all.
+        let mut registry = live();
         for s in replace {
             let Dest::Replace(p) = &s.dest else {
                 unreachable!("partitioned above")
             };
+            let tmp_path = s.tmp.path().to_path_buf();
             s.tmp
                 .persist(p)
                 .map_err(|e| CliError::usage(format!("cannot write {}: {}", s.shown, e.error)))?;
+            registry.retain(|q| *q != tmp_path);
         }
         Ok(())
     }

@@ -80,7 +80,7 @@ pub struct SimulateArgs {
     #[arg(long)]
     pub increments: bool,
     /// Override the scenario's seed.
-    #[arg(long)]
+    #[arg(long, value_parser = super::common::seed())]
     pub seed: Option<u64>,
     /// Also write the truth (attitude, effective constant biases) as JSON.
     #[arg(long, value_name = "FILE.json")]
