@@ -84,8 +84,23 @@ impl From<ImuError> for CliError {
 
 impl From<AlignError> for CliError {
     /// Aligner errors come from the data or the options given: bad input.
+    ///
+    /// A zero white-noise density can only come from the data (the options are
+    /// range-checked to be > 0 and the grade presets are positive): the log has no noise,
+    /// and the message says so and what to give instead.
     fn from(e: AlignError) -> Self {
-        CliError::Usage(e.to_string())
+        match &e {
+            AlignError::Config(m) if m == "noise.arw must be > 0" || m == "noise.vrw must be > 0" => {
+                let sensor = if m.contains("arw") { "gyro" } else { "accelerometer" };
+                CliError::Usage(format!(
+                    "the log has no {sensor} noise (its readings are constant or coarsely \
+                     quantised, so its Allan deviation and sample σ are zero), so the filter \
+                     noise cannot come from the data: give it with --arw DEG_SQRT_H --vrw \
+                     M_S_SQRT_H (the sensor's datasheet) or --grade G"
+                ))
+            }
+            _ => CliError::Usage(e.to_string()),
+        }
     }
 }
 
@@ -133,4 +148,29 @@ pub fn require_extension<'a>(path: &'a Path, accepted: &[&str]) -> Result<&'a st
                     .join(", ")
             ))
         })
+}
+
+/// The error of drawing the plot `path` (the drawing backend's debug text): an I/O
+/// failure of the plot file (disk full, file-size limit, permissions) is a one-line
+/// "cannot write" naming the file and the system's reason (exit 2, as for the other
+/// outputs); anything else is an internal error (exit 1), still naming the file.
+pub fn draw_error(path: &Path, debug: &str) -> CliError {
+    // plotters wraps io::Error: `… Os { code: 27, kind: FileTooLarge, message: "File too
+    // large" }` (SVG) or `… IoError(Custom { kind: Other, error: "File too large (os error
+    // 27)" })` (PNG through the image crate).
+    let quoted = |key: &str| {
+        let start = debug.find(key)? + key.len();
+        let len = debug[start..].find('"')?;
+        Some(debug[start..start + len].to_string())
+    };
+    match quoted("message: \"").or_else(|| quoted("error: \"")) {
+        Some(reason) => CliError::usage(format!(
+            "cannot write the plot {}: {reason}; nothing was written",
+            path.display()
+        )),
+        None => CliError::internal(format!(
+            "cannot draw the plot {}: the drawing backend failed ({debug})",
+            path.display()
+        )),
+    }
 }

@@ -46,13 +46,23 @@ pub enum Command {
     Observability(observability::ObservabilityArgs),
 }
 
+/// The scenario options of `reproduce` / `monte-carlo` (e.g. an unknown `--grade`) are
+/// bad input (exit 2), checked before anything runs.
+fn check_scenario(s: &common::ScenarioArgs) -> Result<(), cli_error::CliError> {
+    s.scenario().map(drop).map_err(cli_error::CliError::usage)
+}
+
 /// Parse the command line and run.
 pub fn run() -> Result<(), String> {
     let cli = Cli::parse();
     match cli.command {
         None => reproduce::run(&reproduce::ReproduceArgs::default()),
-        Some(Command::Reproduce(a)) => reproduce::run(&a),
+        Some(Command::Reproduce(a)) => {
+            cli_error::exit_on_error(check_scenario(&a.scenario))?;
+            reproduce::run(&a)
+        }
         Some(Command::MonteCarlo(a)) => {
+            cli_error::exit_on_error(check_scenario(&a.scenario))?;
             cli_error::exit_on_error(montecarlo::check_args(&a))?;
             montecarlo::run(&a)
         }

@@ -151,7 +151,7 @@ macro_rules! with_area {
                 let root = BitMapBackend::new(&tmp, $size).into_drawing_area();
                 ($f)(&root).and_then(|()| root.present().map_err(de))
             };
-            result.map_err(|e| CliError::internal(format!("cannot draw {}: {e}", path.display())))
+            result.map_err(|e| super::cli_error::draw_error(path, &e))
         })
     }};
 }
