@@ -90,8 +90,14 @@ impl From<AlignError> for CliError {
     /// and the message says so and what to give instead.
     fn from(e: AlignError) -> Self {
         match &e {
-            AlignError::Config(m) if m == "noise.arw must be > 0" || m == "noise.vrw must be > 0" => {
-                let sensor = if m.contains("arw") { "gyro" } else { "accelerometer" };
+            AlignError::Config(m)
+                if m == "noise.arw must be > 0" || m == "noise.vrw must be > 0" =>
+            {
+                let sensor = if m.contains("arw") {
+                    "gyro"
+                } else {
+                    "accelerometer"
+                };
                 CliError::Usage(format!(
                     "the log has no {sensor} noise (its readings are constant or coarsely \
                      quantised, so its Allan deviation and sample σ are zero), so the filter \

@@ -168,7 +168,9 @@ pub fn finite_in(
         if v.is_finite() && (lo..=hi).contains(&v) {
             Ok(v)
         } else {
-            Err(format!("{v} is outside the accepted range: expected {range}"))
+            Err(format!(
+                "{v} is outside the accepted range: expected {range}"
+            ))
         }
     }
 }
@@ -184,7 +186,9 @@ pub fn positive_up_to(
         if v.is_finite() && v > 0.0 && v <= hi {
             Ok(v)
         } else {
-            Err(format!("{v} is outside the accepted range: expected {range}"))
+            Err(format!(
+                "{v} is outside the accepted range: expected {range}"
+            ))
         }
     }
 }

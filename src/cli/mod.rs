@@ -52,9 +52,51 @@ fn check_scenario(s: &common::ScenarioArgs) -> Result<(), cli_error::CliError> {
     s.scenario().map(drop).map_err(cli_error::CliError::usage)
 }
 
+/// A command-line error as one line on stderr (`taraz: …`, like every other bad input),
+/// exit 2; `--help` and `--version` are printed as clap renders them (exit 0).
+fn usage_exit(e: clap::Error) -> ! {
+    use clap::error::ErrorKind;
+    if matches!(
+        e.kind(),
+        ErrorKind::DisplayHelp
+            | ErrorKind::DisplayVersion
+            | ErrorKind::DisplayHelpOnMissingArgumentOrSubcommand
+    ) {
+        e.exit()
+    }
+    eprintln!("taraz: {}", one_line(&e.to_string()));
+    std::process::exit(2)
+}
+
+/// clap's rendering joined into one line: the `error:` prefix, blank lines, the usage
+/// block and the `--help` hint dropped; tips and listed arguments kept (`; ` between
+/// sentences, a space after a colon).
+fn one_line(rendered: &str) -> String {
+    let mut out = String::new();
+    let mut in_usage = false;
+    for line in rendered.lines() {
+        let t = line.trim();
+        if t.is_empty() {
+            in_usage = false;
+            continue;
+        }
+        if t.starts_with("Usage:") {
+            in_usage = true;
+        }
+        if in_usage || t.starts_with("For more information") {
+            continue;
+        }
+        if !out.is_empty() {
+            out.push_str(if out.ends_with(':') { " " } else { "; " });
+        }
+        out.push_str(t.strip_prefix("error: ").unwrap_or(t));
+    }
+    out
+}
+
 /// Parse the command line and run.
 pub fn run() -> Result<(), String> {
-    let cli = Cli::parse();
+    let cli = Cli::try_parse().unwrap_or_else(|e| usage_exit(e));
     match cli.command {
         None => reproduce::run(&reproduce::ReproduceArgs::default()),
         Some(Command::Reproduce(a)) => {
@@ -64,6 +106,9 @@ pub fn run() -> Result<(), String> {
         Some(Command::MonteCarlo(a)) => {
             cli_error::exit_on_error(check_scenario(&a.scenario))?;
             cli_error::exit_on_error(montecarlo::check_args(&a))?;
+            if let Some(p) = &a.plot {
+                cli_error::exit_on_error(outputs::check_directory("--plot", p))?;
+            }
             montecarlo::run(&a)
         }
         Some(Command::Align(a)) => cli_error::exit_on_error(align::run(&a)),

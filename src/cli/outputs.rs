@@ -120,6 +120,20 @@ pub fn check_distinct(inputs: &[(&str, &Path)], outputs: &[(&str, &Path)]) -> Re
     Ok(())
 }
 
+/// Refuses (exit 2) an output whose directory does not exist, before a long computation
+/// would find it out ([`Outputs::stage`] checks it again when writing).
+pub fn check_directory(what: &str, target: &Path) -> Result<(), CliError> {
+    let dir = dir_of(target);
+    if target.as_os_str() == "-" || dir.is_dir() {
+        return Ok(());
+    }
+    Err(CliError::usage(format!(
+        "cannot write {what} {}: directory {} does not exist",
+        target.display(),
+        dir.display()
+    )))
+}
+
 /// Where a staged output goes.
 #[derive(Debug)]
 enum Dest {

@@ -235,6 +235,11 @@ pub fn config_for_log(
         }
         NoiseSource::FromData => {
             let (arw, vrw) = seen.max();
+            // Noise at rounding level (a constant log: 1e-6 °/√h, 1e-6 m/s/√h are 1000×
+            // below navigation grade) is no noise: 0, refused by `validate` below.
+            let none_below = |v: f64, floor: f64| if v > floor { v } else { 0.0 };
+            let arw = none_below(arw, 1e-6 * taraz_imu::units::DEG_PER_SQRT_H);
+            let vrw = none_below(vrw, 1e-6 * taraz_imu::units::MPS_PER_SQRT_H);
             let origin = if seen.from_allan {
                 NoiseOrigin::Allan
             } else {
