@@ -213,7 +213,7 @@ fn every_out_of_range_option_exits_2_naming_the_option_the_value_and_the_range()
             "height NaN",
             align(&["--height", "NaN"]),
             2,
-            &["--height", "'NaN'", "finite"],
+            &["--height", "'NaN'", "[-10000, 20000] m"],
         ),
         with_args(
             "latitude not a number",

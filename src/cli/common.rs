@@ -148,11 +148,11 @@ pub mod limits {
     pub const POINTS_PER_DECADE: (u64, u64) = (1, 100);
 }
 
-/// The parsed number, or a message naming the text and the expected range.
+/// The parsed number, or a message with the expected range (clap names the value).
 fn number(s: &str, range: &str) -> Result<f64, String> {
     s.trim()
         .parse::<f64>()
-        .map_err(|_| format!("'{s}' is not a number; expected {range}"))
+        .map_err(|_| format!("not a number; expected a finite value in {range}"))
 }
 
 /// Clap value parser: a finite number in the closed range `[lo, hi]` (`unit` names the
@@ -163,14 +163,12 @@ pub fn finite_in(
     unit: &'static str,
 ) -> impl Fn(&str) -> Result<f64, String> + Clone + Send + Sync + 'static {
     move |s: &str| {
-        let range = format!("a finite value in [{lo}, {hi}] {unit}");
+        let range = format!("[{lo}, {hi}] {unit}");
         let v = number(s, &range)?;
         if v.is_finite() && (lo..=hi).contains(&v) {
             Ok(v)
         } else {
-            Err(format!(
-                "{v} is outside the accepted range: expected {range}"
-            ))
+            Err(format!("not in the accepted range {range}"))
         }
     }
 }
@@ -181,14 +179,12 @@ pub fn positive_up_to(
     unit: &'static str,
 ) -> impl Fn(&str) -> Result<f64, String> + Clone + Send + Sync + 'static {
     move |s: &str| {
-        let range = format!("a finite value in (0, {hi}] {unit}");
+        let range = format!("(0, {hi}] {unit}");
         let v = number(s, &range)?;
         if v.is_finite() && v > 0.0 && v <= hi {
             Ok(v)
         } else {
-            Err(format!(
-                "{v} is outside the accepted range: expected {range}"
-            ))
+            Err(format!("not in the accepted range {range}"))
         }
     }
 }
@@ -221,7 +217,7 @@ pub fn attitude_deg(s: &str) -> Result<String, String> {
     .into_iter()
     .zip(&parts)
     {
-        finite_in(lo, hi, "degrees")(p).map_err(|e| format!("{name}: {e}"))?;
+        finite_in(lo, hi, "degrees")(p).map_err(|e| format!("{name} '{p}': {e}"))?;
     }
     Ok(s.to_string())
 }
