@@ -12,6 +12,7 @@
 //! The built binary is run (CARGO_BIN_EXE_taraz); the case count is small so the test
 //! stays well under a minute.
 
+use std::cell::RefCell;
 use std::collections::BTreeMap;
 use std::fs;
 use std::io::Write;
@@ -20,6 +21,7 @@ use std::process::{Command, Stdio};
 use std::time::{Duration, Instant};
 
 use proptest::prelude::*;
+use proptest::test_runner::TestRunner;
 use tempfile::TempDir;
 
 const TARAZ: &str = env!("CARGO_BIN_EXE_taraz");
@@ -349,8 +351,8 @@ fn run_strategy() -> impl Strategy<Value = Run> {
 
 const PREVIOUS: &[u8] = b"previous content\n";
 
-/// Runs `r` on `log` in a fresh directory and checks the properties.
-fn check(log: &[u8], kfgins: bool, r: &Run) -> Result<(), TestCaseError> {
+/// Runs `r` on `log` in a fresh directory, checks the properties, returns the exit code.
+fn check(log: &[u8], kfgins: bool, r: &Run) -> Result<i32, TestCaseError> {
     let dir = TempDir::new().unwrap();
     let d = dir.path();
     fs::write(d.join("log.txt"), log).unwrap();
@@ -469,19 +471,37 @@ fn check(log: &[u8], kfgins: bool, r: &Run) -> Result<(), TestCaseError> {
             prop_assert!(after[*p] != PREVIOUS, "{:?}: {} not replaced", args, p);
         }
     }
-    Ok(())
+    Ok(code.unwrap_or(-1))
 }
 
-proptest! {
-    #![proptest_config(ProptestConfig { cases: 64, ..ProptestConfig::default() })]
-
-    #[test]
-    fn every_command_exits_0_2_or_3_writes_only_its_outputs_and_keeps_its_inputs(
-        (log, kfgins) in log_bytes(),
-        runs in prop::collection::vec(run_strategy(), 1..3),
-    ) {
+#[test]
+fn every_command_exits_0_2_or_3_writes_only_its_outputs_and_keeps_its_inputs() {
+    let mut runner = TestRunner::new(ProptestConfig {
+        cases: 128,
+        ..ProptestConfig::default()
+    });
+    let codes = RefCell::new(BTreeMap::<i32, usize>::new());
+    let strategy = (log_bytes(), prop::collection::vec(run_strategy(), 1..3));
+    let result = runner.run(&strategy, |((log, kfgins), runs)| {
         for r in &runs {
-            check(&log, kfgins, r)?;
+            let code = check(&log, kfgins, r)?;
+            *codes.borrow_mut().entry(code).or_default() += 1;
         }
+        Ok(())
+    });
+    if let Err(e) = result {
+        panic!("{e}");
     }
+    // Not vacuous: some runs get through the reader and the options to a result (exit 0;
+    // about one in eight with this grammar), most are refused (exit 2).
+    let codes = codes.into_inner();
+    eprintln!("exit codes over the runs: {codes:?}");
+    assert!(
+        codes.get(&0).copied().unwrap_or(0) >= 1,
+        "no run succeeded: {codes:?}"
+    );
+    assert!(
+        codes.get(&2).copied().unwrap_or(0) >= 10,
+        "too few refusals: {codes:?}"
+    );
 }
