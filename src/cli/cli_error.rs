@@ -180,3 +180,39 @@ pub fn draw_error(path: &Path, debug: &str) -> CliError {
         )),
     }
 }
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn draw_errors_of_the_file_are_one_sentence_naming_it() {
+        // The backends' debug text as seen for a write over `ulimit -f`.
+        let svg = r#"BackendError(DrawingError(Os { code: 27, kind: FileTooLarge, message: "File too large" }))"#;
+        let png = r#"BackendError(DrawingError(ImageError(IoError(Custom { kind: Other, error: "File too large (os error 27)" }))))"#;
+        let e = draw_error(Path::new("a.svg"), svg);
+        assert_eq!(e.exit_code(), 2);
+        assert_eq!(
+            e.message(),
+            "cannot write the plot a.svg: File too large; nothing was written"
+        );
+        let e = draw_error(Path::new("a.png"), png);
+        assert_eq!(e.exit_code(), 2);
+        assert!(e.message().contains("a.png: File too large (os error 27)"));
+        // Not an I/O error: internal, still naming the file.
+        let e = draw_error(Path::new("b.png"), "FontError(NoSuchFont)");
+        assert_eq!(e.exit_code(), 1);
+        assert!(e.message().contains("b.png"));
+    }
+
+    #[test]
+    fn a_zero_noise_from_the_data_says_the_log_has_no_noise() {
+        let e = CliError::from(AlignError::Config("noise.vrw must be > 0".into()));
+        assert_eq!(e.exit_code(), 2);
+        assert!(e.message().contains("no accelerometer noise"));
+        assert!(e.message().contains("--arw") && e.message().contains("--grade"));
+        // Other configuration errors pass through unchanged.
+        let e = CliError::from(AlignError::Config("priors.velocity must be > 0".into()));
+        assert!(e.message().contains("priors.velocity must be > 0"));
+    }
+}

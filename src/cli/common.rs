@@ -221,3 +221,45 @@ pub fn attitude_deg(s: &str) -> Result<String, String> {
     }
     Ok(s.to_string())
 }
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn finite_in_accepts_the_closed_range_and_refuses_the_rest() {
+        let lat = finite_in(-90.0, 90.0, "degrees");
+        assert_eq!(lat("-90"), Ok(-90.0));
+        assert_eq!(lat(" 90 "), Ok(90.0));
+        for bad in ["90.000001", "-1e308", "NaN", "inf", "-inf"] {
+            let e = lat(bad).unwrap_err();
+            assert!(e.contains("[-90, 90] degrees"), "{bad}: {e}");
+        }
+        assert!(lat("north").unwrap_err().contains("not a number"));
+    }
+
+    #[test]
+    fn positive_up_to_refuses_zero_and_above_the_limit() {
+        let arw = positive_up_to(100.0, "°/√h");
+        assert_eq!(arw("100"), Ok(100.0));
+        assert!(arw("1e-300").is_ok());
+        for bad in ["0", "-0", "-1", "100.5", "nan"] {
+            assert!(arw(bad).unwrap_err().contains("(0, 100] °/√h"), "{bad}");
+        }
+    }
+
+    #[test]
+    fn attitude_names_the_angle_out_of_range() {
+        assert!(attitude_deg("-180,90,359.5").is_ok());
+        assert!(attitude_deg("1,95,0")
+            .unwrap_err()
+            .starts_with("pitch '95'"));
+        assert!(attitude_deg("181,0,0")
+            .unwrap_err()
+            .starts_with("roll '181'"));
+        assert!(attitude_deg("0,0,-181")
+            .unwrap_err()
+            .starts_with("yaw '-181'"));
+        assert!(attitude_deg("1,2").unwrap_err().contains("2 values"));
+    }
+}

@@ -118,3 +118,37 @@ pub fn run() -> Result<(), String> {
         Some(Command::Observability(a)) => cli_error::exit_on_error(observability::run(&a)),
     }
 }
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn clap_errors_become_one_line_with_their_tips() {
+        let e = Cli::try_parse_from(["taraz", "align", "x.csv", "--latt", "3"]).unwrap_err();
+        let line = one_line(&e.to_string());
+        assert!(!line.contains('\n'));
+        assert!(
+            line.starts_with("unexpected argument '--latt' found; tip:"),
+            "{line}"
+        );
+        assert!(
+            !line.contains("Usage:") && !line.contains("--help"),
+            "{line}"
+        );
+        let e = Cli::try_parse_from(["taraz", "align", "x.csv"]).unwrap_err();
+        let line = one_line(&e.to_string());
+        assert!(
+            line.contains("not provided: --lat <LAT>; --lon <LON>; --height <HEIGHT>"),
+            "{line}"
+        );
+        let e = Cli::try_parse_from(["taraz", "reproduce", "--duration", "1e9"]).unwrap_err();
+        let line = one_line(&e.to_string());
+        assert!(
+            line.contains(
+                "'1e9' for '--duration <DURATION>': not in the accepted range [10, 86400] s"
+            ),
+            "{line}"
+        );
+    }
+}
