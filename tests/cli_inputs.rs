@@ -426,6 +426,12 @@ fn options_that_do_not_apply_to_the_format_are_refused() {
             &["--gyro-units", "--increments"],
         ),
         with_args(
+            "angle units on a rate log",
+            align(&["--angle-units", "deg", "--json", "out.json"]),
+            2,
+            &["--angle-units", "log.csv", "rates", "--gyro-units"],
+        ),
+        with_args(
             "kfgins with columns",
             align(&["--format", "kfgins", "--columns", "t,a,b,c,d,e,f"]),
             2,

@@ -174,6 +174,12 @@ impl LogArgs {
             LogFormat::Kfgins => ImuReader::kf_gins(src, opts)?.collect_log(&name),
         }
         .map_err(|e| CliError::from(e).context(&name))?;
+        if self.angle_units.is_some() && log.meta.form == DataForm::Rate {
+            return Err(CliError::usage(format!(
+                "--angle-units does not apply to {name}: its gyro columns hold rates, not \
+                 increments Δθ; drop --angle-units (rates in degrees: --gyro-units deg/s)"
+            )));
+        }
         if log.len() < 2 {
             return Err(CliError::usage(format!(
                 "{name}: {} sample(s), expected at least 2",
