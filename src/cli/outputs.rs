@@ -33,6 +33,7 @@ fn live() -> MutexGuard<'static, Vec<PathBuf>> {
 
 /// Removes every temporary output file still in existence, and keeps the registry locked
 /// so that no rename can follow: for the signal thread, which then ends the process.
+#[cfg_attr(not(unix), allow(dead_code))]
 pub fn remove_temporaries() {
     let guard = live();
     for p in guard.iter() {
