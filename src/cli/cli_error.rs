@@ -83,7 +83,9 @@ impl From<ImuError> for CliError {
 }
 
 impl From<AlignError> for CliError {
-    /// Aligner errors come from the data or the options given: bad input.
+    /// Aligner errors come from the data or the options given: bad input. A log without
+    /// noise is refused by `taraz_align::policy::config_for_log` with a message naming
+    /// `--arw`/`--vrw`.
     fn from(e: AlignError) -> Self {
         CliError::Usage(e.to_string())
     }
@@ -133,4 +135,65 @@ pub fn require_extension<'a>(path: &'a Path, accepted: &[&str]) -> Result<&'a st
                     .join(", ")
             ))
         })
+}
+
+/// The error of drawing the plot `path` (the drawing backend's debug text): an I/O
+/// failure of the plot file (disk full, file-size limit, permissions) is a one-line
+/// "cannot write" naming the file and the system's reason (exit 2, as for the other
+/// outputs); anything else is an internal error (exit 1), still naming the file.
+pub fn draw_error(path: &Path, debug: &str) -> CliError {
+    // plotters wraps io::Error: `… Os { code: 27, kind: FileTooLarge, message: "File too
+    // large" }` (SVG) or `… IoError(Custom { kind: Other, error: "File too large (os error
+    // 27)" })` (PNG through the image crate).
+    let quoted = |key: &str| {
+        let start = debug.find(key)? + key.len();
+        let len = debug[start..].find('"')?;
+        Some(debug[start..start + len].to_string())
+    };
+    match quoted("message: \"").or_else(|| quoted("error: \"")) {
+        Some(reason) => CliError::usage(format!(
+            "cannot write the plot {}: {reason}; nothing was written",
+            path.display()
+        )),
+        None => CliError::internal(format!(
+            "cannot draw the plot {}: the drawing backend failed ({debug})",
+            path.display()
+        )),
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn draw_errors_of_the_file_are_one_sentence_naming_it() {
+        // The backends' debug text as seen for a write over `ulimit -f`.
+        let svg = r#"BackendError(DrawingError(Os { code: 27, kind: FileTooLarge, message: "File too large" }))"#;
+        let png = r#"BackendError(DrawingError(ImageError(IoError(Custom { kind: Other, error: "File too large (os error 27)" }))))"#;
+        let e = draw_error(Path::new("a.svg"), svg);
+        assert_eq!(e.exit_code(), 2);
+        assert_eq!(
+            e.message(),
+            "cannot write the plot a.svg: File too large; nothing was written"
+        );
+        let e = draw_error(Path::new("a.png"), png);
+        assert_eq!(e.exit_code(), 2);
+        assert!(e.message().contains("a.png: File too large (os error 27)"));
+        // Not an I/O error: internal, still naming the file.
+        let e = draw_error(Path::new("b.png"), "FontError(NoSuchFont)");
+        assert_eq!(e.exit_code(), 1);
+        assert!(e.message().contains("b.png"));
+    }
+
+    #[test]
+    fn a_zero_noise_from_the_data_says_the_log_has_no_noise() {
+        let e = CliError::from(AlignError::Config("noise.vrw must be > 0".into()));
+        assert_eq!(e.exit_code(), 2);
+        assert!(e.message().contains("no accelerometer noise"));
+        assert!(e.message().contains("--arw") && e.message().contains("--grade"));
+        // Other configuration errors pass through unchanged.
+        let e = CliError::from(AlignError::Config("priors.velocity must be > 0".into()));
+        assert!(e.message().contains("priors.velocity must be > 0"));
+    }
 }

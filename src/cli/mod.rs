@@ -46,14 +46,69 @@ pub enum Command {
     Observability(observability::ObservabilityArgs),
 }
 
+/// The scenario options of `reproduce` / `monte-carlo` (e.g. an unknown `--grade`) are
+/// bad input (exit 2), checked before anything runs.
+fn check_scenario(s: &common::ScenarioArgs) -> Result<(), cli_error::CliError> {
+    s.scenario().map(drop).map_err(cli_error::CliError::usage)
+}
+
+/// A command-line error as one line on stderr (`taraz: …`, like every other bad input),
+/// exit 2; `--help` and `--version` are printed as clap renders them (exit 0).
+fn usage_exit(e: clap::Error) -> ! {
+    use clap::error::ErrorKind;
+    if matches!(
+        e.kind(),
+        ErrorKind::DisplayHelp
+            | ErrorKind::DisplayVersion
+            | ErrorKind::DisplayHelpOnMissingArgumentOrSubcommand
+    ) {
+        e.exit()
+    }
+    eprintln!("taraz: {}", one_line(&e.to_string()));
+    std::process::exit(2)
+}
+
+/// clap's rendering joined into one line: the `error:` prefix, blank lines, the usage
+/// block and the `--help` hint dropped; tips and listed arguments kept (`; ` between
+/// sentences, a space after a colon).
+fn one_line(rendered: &str) -> String {
+    let mut out = String::new();
+    let mut in_usage = false;
+    for line in rendered.lines() {
+        let t = line.trim();
+        if t.is_empty() {
+            in_usage = false;
+            continue;
+        }
+        if t.starts_with("Usage:") {
+            in_usage = true;
+        }
+        if in_usage || t.starts_with("For more information") {
+            continue;
+        }
+        if !out.is_empty() {
+            out.push_str(if out.ends_with(':') { " " } else { "; " });
+        }
+        out.push_str(t.strip_prefix("error: ").unwrap_or(t));
+    }
+    out
+}
+
 /// Parse the command line and run.
 pub fn run() -> Result<(), String> {
-    let cli = Cli::parse();
+    let cli = Cli::try_parse().unwrap_or_else(|e| usage_exit(e));
     match cli.command {
         None => reproduce::run(&reproduce::ReproduceArgs::default()),
-        Some(Command::Reproduce(a)) => reproduce::run(&a),
+        Some(Command::Reproduce(a)) => {
+            cli_error::exit_on_error(check_scenario(&a.scenario))?;
+            reproduce::run(&a)
+        }
         Some(Command::MonteCarlo(a)) => {
+            cli_error::exit_on_error(check_scenario(&a.scenario))?;
             cli_error::exit_on_error(montecarlo::check_args(&a))?;
+            if let Some(p) = &a.plot {
+                cli_error::exit_on_error(outputs::check_directory("--plot", p))?;
+            }
             montecarlo::run(&a)
         }
         Some(Command::Align(a)) => cli_error::exit_on_error(align::run(&a)),
@@ -61,5 +116,39 @@ pub fn run() -> Result<(), String> {
         Some(Command::Allan(a)) => cli_error::exit_on_error(allan::run(&a)),
         Some(Command::Calibrate(a)) => cli_error::exit_on_error(calibrate::run(&a)),
         Some(Command::Observability(a)) => cli_error::exit_on_error(observability::run(&a)),
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn clap_errors_become_one_line_with_their_tips() {
+        let e = Cli::try_parse_from(["taraz", "align", "x.csv", "--latt", "3"]).unwrap_err();
+        let line = one_line(&e.to_string());
+        assert!(!line.contains('\n'));
+        assert!(
+            line.starts_with("unexpected argument '--latt' found; tip:"),
+            "{line}"
+        );
+        assert!(
+            !line.contains("Usage:") && !line.contains("--help"),
+            "{line}"
+        );
+        let e = Cli::try_parse_from(["taraz", "align", "x.csv"]).unwrap_err();
+        let line = one_line(&e.to_string());
+        assert!(
+            line.contains("not provided: --lat <LAT>; --lon <LON>; --height <HEIGHT>"),
+            "{line}"
+        );
+        let e = Cli::try_parse_from(["taraz", "reproduce", "--duration", "1e9"]).unwrap_err();
+        let line = one_line(&e.to_string());
+        assert!(
+            line.contains(
+                "'1e9' for '--duration <DURATION>': not in the accepted range [10, 86400] s"
+            ),
+            "{line}"
+        );
     }
 }

@@ -242,6 +242,11 @@ pub fn config_for_log(
         }
         NoiseSource::FromData => {
             let (arw, vrw) = seen.max();
+            // Noise at rounding level (a constant log: 1e-6 °/√h, 1e-6 m/s/√h are 1000×
+            // below navigation grade) is no noise: 0, refused below.
+            let none_below = |v: f64, floor: f64| if v > floor { v } else { 0.0 };
+            let arw = none_below(arw, 1e-6 * taraz_imu::units::DEG_PER_SQRT_H);
+            let vrw = none_below(vrw, 1e-6 * taraz_imu::units::MPS_PER_SQRT_H);
             for (what, v, flags) in [("gyro", arw, "--arw"), ("accelerometer", vrw, "--vrw")] {
                 if !(v.is_finite() && v > 0.0) {
                     return Err(AlignError::Config(format!(
