@@ -2,6 +2,7 @@
 
 use nalgebra::{Matrix3, Vector3, Vector6};
 use taraz_earth::{Earth, Geodetic};
+use taraz_filter::CovarianceForm;
 use taraz_imu::units::{ARCSEC, DEG_PER_H, MICRO_G};
 use taraz_sins::error_model::ImuNoise;
 
@@ -122,6 +123,9 @@ pub struct AlignConfig {
     /// Motion handling for logs (see [`crate::align_log`]): the detector is
     /// `taraz_imu::detect`.
     pub motion: MotionPolicy,
+    /// Covariance representation of the fine aligners' filter (Joseph-form `P` by
+    /// default; square-root or UD factors give the same estimates, docs/filter.md).
+    pub form: CovarianceForm,
 }
 
 impl AlignConfig {
@@ -147,6 +151,7 @@ impl AlignConfig {
             unobservable_ratio: 0.2,
             record_history: false,
             motion: MotionPolicy::Refuse,
+            form: CovarianceForm::Joseph,
         }
     }
 

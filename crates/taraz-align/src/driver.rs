@@ -3,21 +3,26 @@
 //! A fine aligner is a [`FineModel`]: a process model on `taraz_filter`'s traits (the SINS
 //! error model of `taraz_sins`, augmented with the reference-error states), a nominal
 //! state with its injection, the measurements, and how to read biases and attitude from
-//! the filter. [`FineAligner`] drives any of them through `taraz_filter::ErrorState`:
+//! the filter. [`FineAligner`] drives any of them through `taraz_filter::ErrorStateWith`
+//! over [`FormState`], the covariance representation chosen by [`AlignConfig::form`]
+//! (Joseph-form covariance by default; square-root or UD factors):
 //!
 //! * every sample: validate, [`FineModel::sample`] (nominal mechanisation, any statistics);
-//! * every `cov_interval` samples: `ErrorState::predict_model` with the step
+//! * every `cov_interval` samples: `ErrorStateWith::predict_model` with the step
 //!   `(Φ, Q_d)` of the summed interval, discretised once per interval length and cached
 //!   (at rest `F` is evaluated at the first attitude estimate, so it is constant — see
 //!   `traditional.rs` for why);
 //! * every `update_interval` samples: [`FineModel::update`] (its measurements through
-//!   `ErrorState::update_with`), then `ErrorState::inject` (the nominal's `Inject`), a
+//!   `ErrorStateWith::update_with`), then `ErrorStateWith::inject` (the nominal's `Inject`), a
 //!   history row when asked for, NIS bookkeeping;
 //! * [`Aligner::finish`]: the result with biases, covariances, observability flags and
 //!   diagnostics.
 
 use nalgebra::{Matrix3, Matrix6, SVector, Vector3, Vector6};
-use taraz_filter::{DiscreteModel, ErrorState, Inject, ProcessJacobian, UpdateOptions};
+use taraz_filter::{
+    CovarianceStore, DiscreteModel, ErrorStateWith, FormState, Inject, ProcessJacobian,
+    UpdateOptions,
+};
 use taraz_imu::ImuSample;
 
 use crate::aligner::{Aligner, Method};
@@ -69,6 +74,10 @@ impl Monitor {
     }
 }
 
+/// The fine aligners' filter state: nominal plus the error belief in the configured
+/// covariance representation ([`AlignConfig::form`]).
+pub type FineState<T, const N: usize> = ErrorStateWith<T, N, FormState<N>>;
+
 /// Error of a `taraz_filter` step, as an alignment error.
 pub(crate) fn filter_err(e: taraz_filter::FilterError) -> AlignError {
     AlignError::Degenerate(format!("Kalman step: {e}"))
@@ -105,27 +114,27 @@ pub trait FineModel<const N: usize, const U: usize> {
     /// returns the posterior.
     fn update(
         &self,
-        state: ErrorState<Self::Nominal, N>,
+        state: FineState<Self::Nominal, N>,
         options: &UpdateOptions,
         monitor: &mut Monitor,
-    ) -> Result<ErrorState<Self::Nominal, N>, AlignError>;
+    ) -> Result<FineState<Self::Nominal, N>, AlignError>;
     /// Degrees of freedom of one update's NIS (measurement components).
     fn nis_dof(&self) -> usize;
     /// Bias estimate `[b_a; b_g]` (body, SI) and its covariance.
-    fn bias(&self, state: &ErrorState<Self::Nominal, N>) -> (Vector6<f64>, Matrix6<f64>);
+    fn bias(&self, state: &FineState<Self::Nominal, N>) -> (Vector6<f64>, Matrix6<f64>);
     /// Attitude estimate C_b^n with the covariance of ε (NED, rad²).
     fn attitude(
         &self,
-        state: &ErrorState<Self::Nominal, N>,
+        state: &FineState<Self::Nominal, N>,
         bias_cov: &Matrix6<f64>,
     ) -> (Matrix3<f64>, Matrix3<f64>);
 }
 
-/// Drives a [`FineModel`] through `taraz_filter::ErrorState` (see the module docs).
+/// Drives a [`FineModel`] through `taraz_filter::ErrorStateWith` (see the module docs).
 #[derive(Debug, Clone)]
 pub struct FineAligner<M: FineModel<N, U>, const N: usize, const U: usize> {
     model: M,
-    state: ErrorState<M::Nominal, N>,
+    state: FineState<M::Nominal, N>,
     options: UpdateOptions,
     mode_name: &'static str,
     prior_sigma: Vector6<f64>,
@@ -156,11 +165,15 @@ where
         p0: nalgebra::SMatrix<f64, N, N>,
     ) -> Result<Self, AlignError> {
         cfg.validate()?;
-        let state = ErrorState::new(nominal, p0).map_err(filter_err)?;
+        let state = ErrorStateWith {
+            nominal,
+            error: FormState::with_form(cfg.form, SVector::zeros(), p0).map_err(filter_err)?,
+        };
         Ok(Self {
             model,
             state,
-            // scalar updates: diagonal R, no M×M inverse; Joseph form (the default).
+            // scalar updates: diagonal R, no M×M inverse; Joseph form (the default; the
+            // factored forms have their own covariance update and use only the gate).
             options: UpdateOptions::default().sequential(),
             mode_name: cfg.mode.name(),
             prior_sigma: cfg.bias_prior_sigma(),
@@ -191,7 +204,7 @@ where
     }
 
     /// The current error state (nominal + error Gaussian).
-    pub fn state(&self) -> &ErrorState<M::Nominal, N> {
+    pub fn state(&self) -> &FineState<M::Nominal, N> {
         &self.state
     }
 
@@ -329,15 +342,16 @@ where
     }
 }
 
-/// One measurement update through `ErrorState::update_with`, recorded in `monitor`.
-pub fn measure<T, Z, const N: usize, const M: usize>(
-    state: ErrorState<T, N>,
+/// One measurement update through `ErrorStateWith::update_with`, recorded in `monitor`.
+pub fn measure<T, S, Z, const N: usize, const M: usize>(
+    state: ErrorStateWith<T, N, S>,
     model: &Z,
     options: &UpdateOptions,
     monitor: &mut Monitor,
-) -> Result<ErrorState<T, N>, AlignError>
+) -> Result<ErrorStateWith<T, N, S>, AlignError>
 where
     T: Inject<N> + Clone,
+    S: CovarianceStore<N>,
     Z: taraz_filter::ErrorMeasurement<T, N, M>,
 {
     let (state, report) = state.update_with(model, options).map_err(filter_err)?;

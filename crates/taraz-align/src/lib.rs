@@ -49,7 +49,7 @@ pub mod two_position;
 pub use aligner::{Aligner, Method, Start};
 pub use coarse::{coarse_align, printed_matrix, CoarseAligner, CoarseMethod, CoarseSolution};
 pub use config::{AlignConfig, BiasCovModel, Mode, MotionPolicy, Priors};
-pub use driver::{FineAligner, FineModel};
+pub use driver::{FineAligner, FineModel, FineState};
 pub use error::AlignError;
 pub use inertial::{InertialAligner, InertialSolver};
 pub use proposed::ProposedAligner;
@@ -57,6 +57,7 @@ pub use result::{
     AlignResult, AlignWarning, AttitudeEstimate, Consistency, Diagnostics, HistoryRow,
     Observability,
 };
+pub use taraz_filter::CovarianceForm;
 pub use traditional::TraditionalAligner;
 pub use two_position::{TwoPositionAligner, TwoPositionSolution};
 

@@ -17,7 +17,7 @@
 //! (z = ε − ν).
 
 use nalgebra::{Matrix3, Matrix6, SMatrix, Vector3, Vector6};
-use taraz_filter::{Augmented, AugmentedNominal, ErrorState, UpdateOptions};
+use taraz_filter::{Augmented, AugmentedNominal, CovarianceStore, UpdateOptions};
 use taraz_sins::error_model::{Sins6, StaticBiasSampler};
 use taraz_sins::{
     skew, AttitudeNominal, FixedSite, IncrementBlocks, Increments, ReferenceAttitude, ZeroVelocity,
@@ -26,7 +26,7 @@ use taraz_sins::{
 use crate::aligner::{Method, Start};
 use crate::coarse::bias_attitude_jacobian;
 use crate::config::{AlignConfig, BiasCovModel, Mode};
-use crate::driver::{block3, cap_at_pi, measure, FineAligner, FineModel, Monitor};
+use crate::driver::{block3, cap_at_pi, measure, FineAligner, FineModel, FineState, Monitor};
 use crate::error::AlignError;
 use crate::traditional::{attitude_of, rest_point};
 
@@ -330,10 +330,10 @@ impl FineModel<9, 6> for ProposedModel {
 
     fn update(
         &self,
-        state: ErrorState<ProposedNominal, 9>,
+        state: FineState<ProposedNominal, 9>,
         options: &UpdateOptions,
         monitor: &mut Monitor,
-    ) -> Result<ErrorState<ProposedNominal, 9>, AlignError> {
+    ) -> Result<FineState<ProposedNominal, 9>, AlignError> {
         let mut state = measure(state, &self.velocity, options, monitor)?;
         if let Some(reference) = &self.reference {
             state = measure(state, reference, options, monitor)?;
@@ -349,16 +349,16 @@ impl FineModel<9, 6> for ProposedModel {
         }
     }
 
-    fn bias(&self, _state: &ErrorState<ProposedNominal, 9>) -> (Vector6<f64>, Matrix6<f64>) {
+    fn bias(&self, _state: &FineState<ProposedNominal, 9>) -> (Vector6<f64>, Matrix6<f64>) {
         self.bias_estimate()
     }
 
     fn attitude(
         &self,
-        state: &ErrorState<ProposedNominal, 9>,
+        state: &FineState<ProposedNominal, 9>,
         bias_cov: &Matrix6<f64>,
     ) -> (Matrix3<f64>, Matrix3<f64>) {
-        let mut cov = block3(&state.error.cov, 3);
+        let mut cov = block3(&state.error.cov(), 3);
         if self.reference.is_none() {
             // Unknown mode: step 1's means come from the start attitude, so the compensated
             // data agree with it exactly and step 2's apparent levelling and gyrocompassing

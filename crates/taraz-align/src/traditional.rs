@@ -22,7 +22,7 @@
 //! constant, the driver computes (Φ, Q_d) once per interval length.
 
 use nalgebra::{Matrix3, Matrix6, SMatrix, Vector3, Vector6};
-use taraz_filter::{Augmented, AugmentedNominal, ErrorState, UpdateOptions};
+use taraz_filter::{Augmented, AugmentedNominal, CovarianceStore, UpdateOptions};
 use taraz_sins::error_model::{OperatingPoint, Sins15};
 use taraz_sins::{
     Attitude, Increments, NavState, PositionFix, ReferenceAttitude, SinsNominal, Strapdown,
@@ -32,7 +32,7 @@ use taraz_sins::{
 use crate::aligner::{Method, Start};
 use crate::coarse::bias_attitude_jacobian;
 use crate::config::{AlignConfig, Mode};
-use crate::driver::{block3, cap_sigma, measure, FineAligner, FineModel, Monitor};
+use crate::driver::{block3, cap_sigma, measure, FineAligner, FineModel, FineState, Monitor};
 use crate::error::AlignError;
 
 /// 15-state model plus 3 constant reference-error states.
@@ -228,10 +228,10 @@ impl FineModel<18, 0> for TraditionalModel {
 
     fn update(
         &self,
-        state: ErrorState<TraditionalNominal, 18>,
+        state: FineState<TraditionalNominal, 18>,
         options: &UpdateOptions,
         monitor: &mut Monitor,
-    ) -> Result<ErrorState<TraditionalNominal, 18>, AlignError> {
+    ) -> Result<FineState<TraditionalNominal, 18>, AlignError> {
         let mut state = measure(state, &self.position, options, monitor)?;
         state = measure(state, &self.velocity, options, monitor)?;
         if let Some(reference) = &self.reference {
@@ -248,22 +248,22 @@ impl FineModel<18, 0> for TraditionalModel {
         }
     }
 
-    fn bias(&self, state: &ErrorState<TraditionalNominal, 18>) -> (Vector6<f64>, Matrix6<f64>) {
+    fn bias(&self, state: &FineState<TraditionalNominal, 18>) -> (Vector6<f64>, Matrix6<f64>) {
         let n = &state.nominal.inner;
-        let x = &state.error.mean;
+        let x = state.error.mean();
         let (a, g) = (n.accel_bias, n.gyro_bias);
         let b = Vector6::new(a[0], a[1], a[2], g[0], g[1], g[2]) + x.fixed_rows::<6>(9);
-        (b, state.error.cov.fixed_view::<6, 6>(9, 9).into_owned())
+        (b, state.error.cov().fixed_view::<6, 6>(9, 9).into_owned())
     }
 
     fn attitude(
         &self,
-        state: &ErrorState<TraditionalNominal, 18>,
+        state: &FineState<TraditionalNominal, 18>,
         _bias_cov: &Matrix6<f64>,
     ) -> (Matrix3<f64>, Matrix3<f64>) {
         (
             state.nominal.inner.nav.attitude.c_b_n(),
-            block3(&state.error.cov, 6),
+            block3(&state.error.cov(), 6),
         )
     }
 }

@@ -148,20 +148,59 @@ pub(crate) fn chol_rank1<T: RealField + Copy, const N: usize>(
     Ok(())
 }
 
-/// A factor `L` with `L Lᵀ = A` of a symmetric positive semi-definite matrix: the
-/// Cholesky factor when it exists, otherwise `V √max(Λ, 0)` from the symmetric
-/// eigendecomposition (singular process noise, constant states). Negative eigenvalues
-/// below `−64 ε ‖A‖` are an error.
+/// Symmetric equilibration of a positive semi-definite `A`: `σ_j = √a_jj` and the
+/// correlation matrix `C = Σ⁻¹ A Σ⁻¹` (unit diagonal). States with `σ_j ≤ 64 ε σ_max`
+/// are taken as exactly known (`σ_j = 0`, zero row and column in `C`): their variance is
+/// below what the rounding of the largest entries can resolve (e.g. the `Q_d` rows of
+/// noise-free constant states, zero but for the discretisation's rounding). A diagonal
+/// below `−64 ε max a_jj` is an error. Factorising `C` instead of `A` makes the
+/// factorisations' tolerances independent of the states' units (docs/filter.md).
+pub(crate) fn equilibrate<T: RealField + Copy, const N: usize>(
+    a: &SMatrix<T, N, N>,
+) -> Result<(SVector<T, N>, SMatrix<T, N, N>)> {
+    check_finite_t(a.as_slice(), "covariance")?;
+    let tol = from_f64::<T>(64.0) * T::default_epsilon();
+    let max_var = a.diagonal().amax();
+    let mut sigma = SVector::<T, N>::zeros();
+    for j in 0..N {
+        let v = a[(j, j)];
+        if v < -tol * max_var {
+            return Err(FilterError::InvalidCovariance);
+        }
+        let sd = sqrt_t(if v > T::zero() { v } else { T::zero() });
+        if sd > tol * sqrt_t(max_var) {
+            sigma[j] = sd;
+        }
+    }
+    let c = SMatrix::<T, N, N>::from_fn(|i, j| {
+        if sigma[i] > T::zero() && sigma[j] > T::zero() {
+            if i == j {
+                T::one()
+            } else {
+                a[(i, j)] / sigma[i] / sigma[j]
+            }
+        } else {
+            T::zero()
+        }
+    });
+    Ok((sigma, c))
+}
+
+/// A factor `L` with `L Lᵀ = A` of a symmetric positive semi-definite matrix, computed
+/// on the equilibrated `C` ([`equilibrate`]; `L = Σ L_C`): the Cholesky factor when it
+/// exists, otherwise `V √max(Λ, 0)` from the symmetric eigendecomposition of `C`
+/// (singular process noise, constant states). Eigenvalues of `C` below `−64 ε` are an
+/// error.
 pub(crate) fn psd_sqrt<T: RealField + Copy, const N: usize>(
     a: &SMatrix<T, N, N>,
 ) -> Result<SMatrix<T, N, N>> {
-    check_finite_t(a.as_slice(), "covariance")?;
-    if let Some(ch) = Cholesky::new(*a) {
-        return Ok(ch.l());
+    let (sigma, c) = equilibrate(a)?;
+    let scale = |l: SMatrix<T, N, N>| SMatrix::<T, N, N>::from_fn(|i, j| sigma[i] * l[(i, j)]);
+    if let Some(ch) = Cholesky::new(c) {
+        return Ok(scale(ch.l()));
     }
-    let eig = SymmetricEigen::new(dynamic(a));
-    let scale = a.amax();
-    let tol = from_f64::<T>(64.0) * T::default_epsilon() * scale;
+    let eig = SymmetricEigen::new(dynamic(&c));
+    let tol = from_f64::<T>(64.0) * T::default_epsilon();
     let mut l: SMatrix<T, N, N> = fixed(&eig.eigenvectors, 0, 0);
     for j in 0..N {
         let lam = eig.eigenvalues[j];
@@ -173,7 +212,7 @@ pub(crate) fn psd_sqrt<T: RealField + Copy, const N: usize>(
             l[(i, j)] *= sq;
         }
     }
-    Ok(l)
+    Ok(scale(l))
 }
 
 /// The shared [`UpdateReport`] (in `f64`) from a form's innovation, its covariance and

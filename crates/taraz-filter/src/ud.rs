@@ -8,7 +8,7 @@ use nalgebra::{Cholesky, DMatrix, RealField, SMatrix, SVector};
 
 use crate::error::{FilterError, Result};
 use crate::gaussian::Gaussian;
-use crate::linalg::{abs_t, check_finite_t, from_f64, positive, report, to_f64};
+use crate::linalg::{abs_t, check_finite_t, equilibrate, from_f64, positive, report, to_f64};
 use crate::update::{Gate, UpdateReport};
 
 /// A Gaussian `𝒩(mean, U D Uᵀ)`.
@@ -23,17 +23,20 @@ pub struct UdGaussian<const N: usize, T: RealField + Copy = f64> {
 }
 
 /// `U D Uᵀ` factorisation of a symmetric positive semi-definite matrix (backward
-/// column sweep, Bierman 1977 §III.2). A pivot below `−64 ε max|P|` is an error; smaller
-/// negative pivots (rounding of a singular `P`) are set to zero with their column.
+/// column sweep, Bierman 1977 §III.2) on the equilibrated correlation matrix `C`
+/// (`linalg::equilibrate`: states with `σ_j ≤ 64 ε σ_max` are exactly known), so the
+/// tolerances do not depend on the states' units: a pivot of `C` below `−64 ε` is an
+/// error; a pivot in `[−64 ε, 64 ε]` (state determined by the later ones up to rounding)
+/// is zero with its column. Then `U = Σ U_C Σ⁻¹`, `D = Σ² D_C`.
 pub fn ud_factor<T: RealField + Copy, const N: usize>(
     p: &SMatrix<T, N, N>,
 ) -> Result<(SMatrix<T, N, N>, SVector<T, N>)> {
-    check_finite_t(p.as_slice(), "covariance")?;
-    let tol = from_f64::<T>(64.0) * T::default_epsilon() * p.amax();
+    let (sigma, c) = equilibrate(p)?;
+    let tol = from_f64::<T>(64.0) * T::default_epsilon();
     let mut u = SMatrix::<T, N, N>::identity();
     let mut d = SVector::<T, N>::zeros();
     for j in (0..N).rev() {
-        let mut dj = p[(j, j)];
+        let mut dj = c[(j, j)];
         for k in j + 1..N {
             dj -= d[k] * u[(j, k)] * u[(j, k)];
         }
@@ -41,19 +44,23 @@ pub fn ud_factor<T: RealField + Copy, const N: usize>(
             return Err(FilterError::InvalidCovariance);
         }
         if dj <= tol {
-            d[j] = if dj > T::zero() { dj } else { T::zero() };
-            if d[j] == T::zero() {
-                continue;
-            }
-        } else {
-            d[j] = dj;
+            continue;
         }
+        d[j] = dj;
         for i in 0..j {
-            let mut a = p[(i, j)];
+            let mut a = c[(i, j)];
             for k in j + 1..N {
                 a -= d[k] * u[(i, k)] * u[(j, k)];
             }
             u[(i, j)] = a / d[j];
+        }
+    }
+    for j in 0..N {
+        d[j] *= sigma[j] * sigma[j];
+        if sigma[j] > T::zero() {
+            for i in 0..j {
+                u[(i, j)] = u[(i, j)] * sigma[i] / sigma[j];
+            }
         }
     }
     Ok((u, d))
