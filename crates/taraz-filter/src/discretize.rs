@@ -2,10 +2,11 @@
 //! `ẋ = F x + G w`, `E[w(t) w(τ)ᵀ] = Q δ(t − τ)` over a step `dt`:
 //! `Φ = e^{F dt}`, `Q_d = ∫₀^dt e^{F s} G Q Gᵀ e^{Fᵀ s} ds`.
 
-use nalgebra::{DMatrix, SMatrix};
+use nalgebra::{DMatrix, RealField, SMatrix};
 
-use crate::error::{check_finite, FilterError, Result};
+use crate::error::{FilterError, Result};
 use crate::gaussian::symmetrize;
+use crate::linalg::{check_finite_t as check_finite, from_f64};
 
 /// Method used to obtain `(Φ, Q_d)` from `(F, G, Q, dt)`.
 #[derive(Debug, Clone, Copy, PartialEq, Eq, Default)]
@@ -20,25 +21,26 @@ pub enum Discretization {
     SecondOrder,
 }
 
-/// A discrete linear(ised) transition `x_{k+1} = Φ x_k + w_k`, `Cov(w_k) = Q_d`.
+/// A discrete linear(ised) transition `x_{k+1} = Φ x_k + w_k`, `Cov(w_k) = Q_d`, in the
+/// real scalar `T` (`f64` default).
 #[derive(Debug, Clone, Copy, PartialEq)]
-pub struct DiscreteModel<const N: usize> {
+pub struct DiscreteModel<const N: usize, T: RealField + Copy = f64> {
     /// State transition matrix `Φ` (dimensionless per state units).
-    pub phi: SMatrix<f64, N, N>,
+    pub phi: SMatrix<T, N, N>,
     /// Discrete process noise covariance `Q_d` (state units²).
-    pub qd: SMatrix<f64, N, N>,
+    pub qd: SMatrix<T, N, N>,
 }
 
-fn check_inputs<const N: usize, const W: usize>(
-    f: &SMatrix<f64, N, N>,
-    g: &SMatrix<f64, N, W>,
-    q: &SMatrix<f64, W, W>,
-    dt: f64,
-) -> Result<SMatrix<f64, N, N>> {
+fn check_inputs<T: RealField + Copy, const N: usize, const W: usize>(
+    f: &SMatrix<T, N, N>,
+    g: &SMatrix<T, N, W>,
+    q: &SMatrix<T, W, W>,
+    dt: T,
+) -> Result<SMatrix<T, N, N>> {
     check_finite(f.as_slice(), "F")?;
     check_finite(g.as_slice(), "G")?;
     check_finite(q.as_slice(), "Q")?;
-    if !dt.is_finite() || dt < 0.0 {
+    if !(dt >= T::zero() && check_finite(&[dt], "dt").is_ok()) {
         return Err(FilterError::InvalidArgument("dt must be finite and ≥ 0"));
     }
     Ok(g * q * g.transpose())
@@ -50,20 +52,20 @@ fn check_inputs<const N: usize, const W: usize>(
 /// With `A = [[−F, G Q Gᵀ], [0, Fᵀ]]·dt` and `e^A = [[·, M₁₂], [0, M₂₂]]`:
 /// `Φ = M₂₂ᵀ`, `Q_d = Φ M₁₂`. The `2N×2N` exponential is taken with nalgebra's
 /// scaling-and-squaring Padé `exp()` on a dynamic matrix; `Q_d` is symmetrised.
-pub fn van_loan<const N: usize, const W: usize>(
-    f: &SMatrix<f64, N, N>,
-    g: &SMatrix<f64, N, W>,
-    q: &SMatrix<f64, W, W>,
-    dt: f64,
-) -> Result<DiscreteModel<N>> {
+pub fn van_loan<T: RealField + Copy, const N: usize, const W: usize>(
+    f: &SMatrix<T, N, N>,
+    g: &SMatrix<T, N, W>,
+    q: &SMatrix<T, W, W>,
+    dt: T,
+) -> Result<DiscreteModel<N, T>> {
     let qc = check_inputs(f, g, q, dt)?;
-    let mut a = DMatrix::<f64>::zeros(2 * N, 2 * N);
+    let mut a = DMatrix::<T>::zeros(2 * N, 2 * N);
     a.view_mut((0, 0), (N, N)).copy_from(&(-f * dt));
     a.view_mut((0, N), (N, N)).copy_from(&(qc * dt));
     a.view_mut((N, N), (N, N)).copy_from(&(f.transpose() * dt));
     let e = a.exp();
-    let phi = SMatrix::<f64, N, N>::from_fn(|i, j| e[(N + j, N + i)]);
-    let m12 = SMatrix::<f64, N, N>::from_fn(|i, j| e[(i, N + j)]);
+    let phi = SMatrix::<T, N, N>::from_fn(|i, j| e[(N + j, N + i)]);
+    let m12 = SMatrix::<T, N, N>::from_fn(|i, j| e[(i, N + j)]);
     let qd = symmetrize(&(phi * m12));
     check_finite(phi.as_slice(), "Φ")?;
     check_finite(qd.as_slice(), "Q_d")?;
@@ -76,15 +78,15 @@ pub fn van_loan<const N: usize, const W: usize>(
 /// `(F Q_c + Q_c Fᵀ) dt²/2` in `Q_d` for order 1 (so `O(dt²)`), and `F³ dt³/6`,
 /// `(F² Q_c + 2 F Q_c Fᵀ + Q_c F²ᵀ) dt³/6` for order 2 (`O(dt³)`); the series is
 /// accurate when `‖F‖ dt ≪ 1`. `Q_d` of order 2 may be indefinite for large steps.
-pub fn series<const N: usize, const W: usize>(
-    f: &SMatrix<f64, N, N>,
-    g: &SMatrix<f64, N, W>,
-    q: &SMatrix<f64, W, W>,
-    dt: f64,
+pub fn series<T: RealField + Copy, const N: usize, const W: usize>(
+    f: &SMatrix<T, N, N>,
+    g: &SMatrix<T, N, W>,
+    q: &SMatrix<T, W, W>,
+    dt: T,
     order: u8,
-) -> Result<DiscreteModel<N>> {
+) -> Result<DiscreteModel<N, T>> {
     let qc = check_inputs(f, g, q, dt)?;
-    let i = SMatrix::<f64, N, N>::identity();
+    let i = SMatrix::<T, N, N>::identity();
     match order {
         1 => Ok(DiscreteModel {
             phi: i + f * dt,
@@ -93,8 +95,8 @@ pub fn series<const N: usize, const W: usize>(
         2 => {
             let fq = f * qc;
             Ok(DiscreteModel {
-                phi: i + f * dt + f * f * (0.5 * dt * dt),
-                qd: symmetrize(&(qc * dt + (fq + fq.transpose()) * (0.5 * dt * dt))),
+                phi: i + f * dt + f * f * (from_f64::<T>(0.5) * dt * dt),
+                qd: symmetrize(&(qc * dt + (fq + fq.transpose()) * (from_f64::<T>(0.5) * dt * dt))),
             })
         }
         _ => Err(FilterError::InvalidArgument("series order must be 1 or 2")),
@@ -111,25 +113,25 @@ pub fn series<const N: usize, const W: usize>(
 /// `‖F‖ dt ≪ 1` or `F` is (nearly) nilpotent along its large entries (e.g. an INS error
 /// model at rest: the first neglected terms are `O((‖F‖ dt)^{order+1}/(order+1)!)`).
 /// Errors on non-finite input, `dt < 0` or `order == 0`; `Q_d` is symmetrised.
-pub fn series_taylor<const N: usize>(
-    f: &SMatrix<f64, N, N>,
-    q_c: &SMatrix<f64, N, N>,
-    dt: f64,
+pub fn series_taylor<T: RealField + Copy, const N: usize>(
+    f: &SMatrix<T, N, N>,
+    q_c: &SMatrix<T, N, N>,
+    dt: T,
     order: usize,
-) -> Result<DiscreteModel<N>> {
+) -> Result<DiscreteModel<N, T>> {
     check_finite(f.as_slice(), "F")?;
     check_finite(q_c.as_slice(), "Q")?;
-    if !dt.is_finite() || dt < 0.0 {
+    if !(dt >= T::zero() && check_finite(&[dt], "dt").is_ok()) {
         return Err(FilterError::InvalidArgument("dt must be finite and ≥ 0"));
     }
     if order == 0 {
         return Err(FilterError::InvalidArgument("series order must be ≥ 1"));
     }
     let fd = f * dt;
-    let eye = SMatrix::<f64, N, N>::identity();
+    let eye = SMatrix::<T, N, N>::identity();
     let mut phi = eye;
     for k in (1..=order).rev() {
-        phi = eye + fd * phi * (1.0 / k as f64);
+        phi = eye + fd * phi * (T::one() / from_f64::<T>(k as f64));
     }
     let mut m = *q_c;
     let mut qd = m * dt;
@@ -137,7 +139,7 @@ pub fn series_taylor<const N: usize>(
     for n in 1..order {
         let fm = f * m;
         m = fm + fm.transpose();
-        coef *= dt / (n as f64 + 1.0);
+        coef *= dt / from_f64::<T>(n as f64 + 1.0);
         qd += m * coef;
     }
     Ok(DiscreteModel {
@@ -147,13 +149,13 @@ pub fn series_taylor<const N: usize>(
 }
 
 /// Discretises with the chosen method (dispatches to [`van_loan`] or [`series`]).
-pub fn discretize<const N: usize, const W: usize>(
-    f: &SMatrix<f64, N, N>,
-    g: &SMatrix<f64, N, W>,
-    q: &SMatrix<f64, W, W>,
-    dt: f64,
+pub fn discretize<T: RealField + Copy, const N: usize, const W: usize>(
+    f: &SMatrix<T, N, N>,
+    g: &SMatrix<T, N, W>,
+    q: &SMatrix<T, W, W>,
+    dt: T,
     method: Discretization,
-) -> Result<DiscreteModel<N>> {
+) -> Result<DiscreteModel<N, T>> {
     match method {
         Discretization::VanLoan => van_loan(f, g, q, dt),
         Discretization::FirstOrder => series(f, g, q, dt, 1),

@@ -1,38 +1,49 @@
 //! Fixed-interval Rauch–Tung–Striebel smoother over a stored forward pass.
 
-use nalgebra::SMatrix;
+use nalgebra::{RealField, SMatrix};
 
 use crate::error::{FilterError, Result};
 use crate::gaussian::{symmetrize, Gaussian};
 
 /// One forward-pass step `k`: the prior (predicted) and posterior (updated) state at
 /// `t_k`, and the transition `Φ` that mapped the posterior at `t_{k−1}` to this prior
-/// (ignored for the first step).
+/// (ignored for the first step). Generic over the real scalar `T` (`f64` default).
 #[derive(Debug, Clone, Copy, PartialEq)]
-pub struct RtsStep<const N: usize> {
+pub struct RtsStep<const N: usize, T: RealField + Copy = f64> {
     /// Predicted state `𝒩(x⁻_k, P⁻_k)`.
-    pub prior: Gaussian<N>,
+    pub prior: Gaussian<N, T>,
     /// Filtered state `𝒩(x⁺_k, P⁺_k)` (equal to the prior when there was no update).
-    pub posterior: Gaussian<N>,
+    pub posterior: Gaussian<N, T>,
     /// `Φ_{k−1→k}`.
-    pub phi: SMatrix<f64, N, N>,
+    pub phi: SMatrix<T, N, N>,
 }
 
 /// Recorder of a forward pass and the RTS backward pass.
-#[derive(Debug, Clone, Default, PartialEq)]
-pub struct RtsSmoother<const N: usize> {
+#[derive(Debug, Clone, PartialEq)]
+pub struct RtsSmoother<const N: usize, T: RealField + Copy = f64> {
     /// Stored steps in time order.
-    pub steps: Vec<RtsStep<N>>,
+    pub steps: Vec<RtsStep<N, T>>,
 }
 
-impl<const N: usize> RtsSmoother<N> {
+impl<const N: usize, T: RealField + Copy> Default for RtsSmoother<N, T> {
+    fn default() -> Self {
+        Self { steps: Vec::new() }
+    }
+}
+
+impl<const N: usize, T: RealField + Copy> RtsSmoother<N, T> {
     /// Empty recorder.
     pub fn new() -> Self {
         Self { steps: Vec::new() }
     }
 
     /// Appends step `k`.
-    pub fn push(&mut self, prior: Gaussian<N>, posterior: Gaussian<N>, phi: SMatrix<f64, N, N>) {
+    pub fn push(
+        &mut self,
+        prior: Gaussian<N, T>,
+        posterior: Gaussian<N, T>,
+        phi: SMatrix<T, N, N>,
+    ) {
         self.steps.push(RtsStep {
             prior,
             posterior,
@@ -43,14 +54,16 @@ impl<const N: usize> RtsSmoother<N> {
     /// Smoothed states, one per stored step:
     /// `C_k = P⁺_k Φ_{k+1}ᵀ (P⁻_{k+1})⁻¹`, `xˢ_k = x⁺_k + C_k (xˢ_{k+1} − x⁻_{k+1})`,
     /// `Pˢ_k = P⁺_k + C_k (Pˢ_{k+1} − P⁻_{k+1}) C_kᵀ`, starting from `xˢ_N = x⁺_N`.
-    pub fn smooth(&self) -> Result<Vec<Gaussian<N>>> {
+    pub fn smooth(&self) -> Result<Vec<Gaussian<N, T>>> {
         rts_smooth(&self.steps)
     }
 }
 
 /// RTS backward pass over `steps` (see [`RtsSmoother::smooth`]); errors if a prior
 /// covariance is not positive definite.
-pub fn rts_smooth<const N: usize>(steps: &[RtsStep<N>]) -> Result<Vec<Gaussian<N>>> {
+pub fn rts_smooth<T: RealField + Copy, const N: usize>(
+    steps: &[RtsStep<N, T>],
+) -> Result<Vec<Gaussian<N, T>>> {
     let Some(last) = steps.last() else {
         return Ok(Vec::new());
     };
