@@ -1,4 +1,5 @@
-//! Generic Kalman filtering on fixed-size (const generic) nalgebra matrices, `f64`.
+//! Generic Kalman filtering on fixed-size (const generic) nalgebra matrices, `f64` (the
+//! forms, [`Gaussian`], the discretisation and the smoother generic over the scalar).
 //!
 //! The crate knows nothing about navigation. Layers, bottom-up:
 //!
