@@ -32,7 +32,7 @@ fn van_loan_double_integrator_exact() {
 /// Scalar Ornstein–Uhlenbeck ẋ = −a x + w: Φ = e^{−a dt}, Q_d = q (1 − e^{−2 a dt}) / (2a).
 #[test]
 fn van_loan_scalar_ou_exact() {
-    let (a, q, dt) = (0.3, 2.0, 1.7);
+    let (a, q, dt) = (0.3_f64, 2.0, 1.7);
     let d = van_loan(&Matrix1::new(-a), &Matrix1::new(1.0), &Matrix1::new(q), dt).unwrap();
     assert_relative_eq!(d.phi[0], (-a * dt).exp(), max_relative = 1e-14);
     assert_relative_eq!(
@@ -48,7 +48,7 @@ fn van_loan_scalar_ou_exact() {
 fn van_loan_triple_integrator_nonsquare_g() {
     let f = Matrix3::new(0.0, 1.0, 0.0, 0.0, 0.0, 1.0, 0.0, 0.0, 0.0);
     let g = nalgebra::Vector3::new(0.0, 0.0, 1.0);
-    let (q, t) = (0.5, 2.0);
+    let (q, t) = (0.5_f64, 2.0_f64);
     let d = van_loan(&f, &g, &Matrix1::new(q), t).unwrap();
     let expected = Matrix3::new(
         t.powi(5) / 20.0,

@@ -47,7 +47,7 @@ fn rts_with_zero_q_equals_batch_over_all_data() {
         assert_relative_eq!(sm.mean, pk * x_ls, max_relative = 1e-9);
         assert_relative_eq!(sm.cov, pk * p_ls * pk.transpose(), max_relative = 1e-9);
     }
-    assert!(rts_smooth::<2>(&[]).unwrap().is_empty());
+    assert!(rts_smooth::<f64, 2>(&[]).unwrap().is_empty());
 }
 
 #[derive(Clone, Debug, PartialEq)]
