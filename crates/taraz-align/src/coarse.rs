@@ -149,8 +149,8 @@ pub fn coarse_align(
 /// uncertainty against the horizontal Earth rate,
 ///
 /// ```text
-/// σ_level   = max(atan(VRW/√T / g), atan(σ_ba / g))
-/// σ_heading = atan(√(σ_bg² + ARW²/T) / (Ω cos L))      (≤ π)
+/// σ_level   = atan(√(VRW²/T + σ_ba²) / g)
+/// σ_heading = √(σ_bg² + ARW²/T + (4 VRW/(g T^1.5))²) / (Ω cos L)      (≤ π)
 /// ```
 ///
 /// with σ_ba, σ_bg the bias priors. The biases are not estimated (all flagged
@@ -250,8 +250,8 @@ pub fn bias_attitude_jacobian(
 /// from the east gyro bias, and both carry the white-noise floor:
 ///
 /// ```text
-/// σ_level   = max(atan(VRW/√T / g), atan(σ_ba / g))
-/// σ_heading = atan(√(σ_bg² + ARW²/T + (4 VRW/(g T^1.5))²) / (Ω cos L))      (≤ π)
+/// σ_level   = atan(√(VRW²/T + σ_ba²) / g)
+/// σ_heading = √(σ_bg² + ARW²/T + (4 VRW/(g T^1.5))²) / (Ω cos L)      (≤ π)
 /// ```
 ///
 /// σ_ba, σ_bg are the bias priors; the VRW term is the heading information a levelled
@@ -262,14 +262,13 @@ pub fn analytic_attitude_sigma(cfg: &AlignConfig, duration: f64) -> Vector3<f64>
     let g = cfg.earth.gravity(cfg.position.lat, cfg.position.height);
     let vrw = cfg.noise.accel_vrw().max();
     let arw = cfg.noise.gyro_arw().max();
-    let level = (vrw / t.sqrt() / g)
-        .atan()
-        .max((cfg.priors.accel_bias / g).atan());
+    // level error (a_E + n_E)/g: the bias prior and the mean's noise add in variance
+    let level = ((vrw * vrw / t + cfg.priors.accel_bias.powi(2)).sqrt() / g).atan();
     let vrw_heading = 4.0 * vrw / (g * t.powf(1.5));
     let gyro = (cfg.priors.gyro_bias.powi(2) + arw * arw / t + vrw_heading * vrw_heading).sqrt();
-    let heading = (gyro / (cfg.earth.omega_ie * cfg.position.lat.cos()))
-        .atan()
-        .min(std::f64::consts::PI);
+    // no atan: it bounds σ below 90° even when the gyro bias swamps the Earth rate (the
+    // heading is then uniform, error RMS ≈ π/√3); σ ≥ 90° reads as "heading unknown"
+    let heading = (gyro / (cfg.earth.omega_ie * cfg.position.lat.cos())).min(std::f64::consts::PI);
     Vector3::new(level, level, heading)
 }
 

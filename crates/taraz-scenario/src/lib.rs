@@ -11,6 +11,8 @@
 
 #![warn(missing_docs)]
 
+pub mod field;
+
 use nalgebra::{Matrix3, Vector3};
 use taraz_earth::{Earth, Geodetic};
 use taraz_imu::sim::{reference_attitude, Scenario as ImuScenario, SimIter};
