@@ -242,6 +242,8 @@ mod tests {
                 tau: 10.0,
             }),
             random_walk: Some(DEG_PER_H / 60.0),
+            quantization: None,
+            white_ci_fraction: None,
         };
         let f = convert(&fit, 1.0 / DEG_PER_H, 60.0 / DEG);
         assert!((f.white.unwrap() - 1.0).abs() < 1e-12);

@@ -9,12 +9,22 @@
 //! change σ² and keeps the cumulative sums small).
 //!
 //! Reading the curve ([`AllanCurve::noise_fit`]):
-//! - white noise N (ARW/VRW density): from the points on the −1/2 slope, N = σ(τ)√τ, i.e.
-//!   the −1/2 line read at τ = 1 s;
+//! - quantisation Q and white noise N (ARW/VRW density) together: σ²(τ) = 3Q²/τ² + N²/τ
+//!   fitted (weighted least squares on σ², relative residuals) over the reliable points
+//!   that fall at least as steeply as −1/2 before the floor; Q = σ(τ)·τ/√3 on the −1
+//!   slope (angle/velocity quantisation, e.g. RLG pulse counts: Q = step/√12), N = σ(τ)√τ
+//!   on the −1/2 slope (the line read at τ = 1 s). Fitting both keeps the −1 region of
+//!   quantised data from inflating N;
 //! - bias instability B: flat minimum σ_min = 0.664 B ([`crate::spec::FLICKER_FLOOR`]),
 //!   where the curve first stops falling;
 //! - random walk K: from the points on the +1/2 slope, K = σ(τ)√(3/τ), i.e. the +1/2
 //!   line read at τ = 3 s.
+//!
+//! Confidence of σ(τ) ([`AllanCurve::ci_fraction`]): the simple approximation
+//! δ(τ) = 1/√(2(n/m − 1)) of the relative 1σ error (El-Sheimy, Hou, Niu, "Analysis and
+//! modeling of inertial sensors using Allan variance", IEEE Trans. Instrum. Meas. 57(1),
+//! 2008, eq. 13; n samples, m the cluster size). It ignores the overlap's gain, so it is
+//! conservative for the overlapping estimator.
 
 use crate::error::{ImuError, Loc};
 use crate::sample::ImuLog;
@@ -74,6 +84,22 @@ pub struct NoiseFit {
     pub bias_instability: Option<BiasInstability>,
     /// Random walk K (input units / √s).
     pub random_walk: Option<f64>,
+    /// Quantisation noise Q (input units × s: rad for gyros, m/s for accelerometers), when
+    /// the curve has a −1 slope region.
+    pub quantization: Option<f64>,
+    /// Relative 1σ uncertainty of [`Self::white`]: δ(τ) ([`AllanCurve::ci_fraction`]) of
+    /// the most reliable point where the white term dominates σ².
+    pub white_ci_fraction: Option<f64>,
+}
+
+impl NoiseFit {
+    /// Upper bound on the random walk K when the curve shows no +1/2 slope: the +1/2 line
+    /// cannot lie above the last point, K ≤ σ(τ_max)·√(3/τ_max). `None` for an empty
+    /// curve. Use [`Self::random_walk`] when it is resolved.
+    pub fn random_walk_bound(curve: &AllanCurve) -> Option<f64> {
+        let (t, a) = (curve.tau.last()?, curve.adev.last()?);
+        Some(a * (3.0 / t).sqrt())
+    }
 }
 
 /// Cluster sizes 1..=m_max, log spaced with `ppd` points per decade.
@@ -183,6 +209,55 @@ impl AllanCurve {
             .collect()
     }
 
+    /// Relative 1σ error of each σ(τ): δ = 1/√(2(n/m − 1)) (module docs); infinite when
+    /// n/m ≤ 1.
+    pub fn ci_fraction(&self) -> Vec<f64> {
+        self.m
+            .iter()
+            .map(|&m| {
+                let k = self.n as f64 / m as f64 - 1.0;
+                if k > 0.0 {
+                    1.0 / (2.0 * k).sqrt()
+                } else {
+                    f64::INFINITY
+                }
+            })
+            .collect()
+    }
+
+    /// Joint fit σ² = a/τ² + b/τ over the points `idx` (a = 3Q², b = N²), minimising the
+    /// relative residuals weighted by the point's 1/δ²; a clipped at 0 (then b alone).
+    fn fit_quantization_white(&self, idx: &[usize]) -> Option<(f64, f64)> {
+        let ci = self.ci_fraction();
+        // rows: (x1, x2) = (1/τ², 1/τ)/σ², target 1, weight 1/δ²
+        let (mut s11, mut s12, mut s22, mut t1, mut t2) = (0.0, 0.0, 0.0, 0.0, 0.0);
+        for &i in idx {
+            let v = self.adev[i] * self.adev[i];
+            let w = 1.0 / (ci[i] * ci[i]);
+            let x1 = 1.0 / (self.tau[i] * self.tau[i] * v);
+            let x2 = 1.0 / (self.tau[i] * v);
+            s11 += w * x1 * x1;
+            s12 += w * x1 * x2;
+            s22 += w * x2 * x2;
+            t1 += w * x1;
+            t2 += w * x2;
+        }
+        let det = s11 * s22 - s12 * s12;
+        let white_only = || (s22 > 0.0).then(|| (0.0, t2 / s22));
+        if idx.len() < 2 || det <= 1e-12 * s11 * s22 {
+            return white_only();
+        }
+        let a = (t1 * s22 - t2 * s12) / det;
+        let b = (s11 * t2 - s12 * t1) / det;
+        if a <= 0.0 {
+            return white_only();
+        }
+        if b <= 0.0 {
+            return (s11 > 0.0).then(|| (t1 / s11, 0.0));
+        }
+        Some((a, b))
+    }
+
     /// Reads white noise, bias instability and random walk (see the module docs).
     ///
     /// Only points with at least 20 clusters (m ≤ n/20) are used for N and B, so that each
@@ -194,17 +269,48 @@ impl AllanCurve {
             (!vals.is_empty())
                 .then(|| (vals.iter().map(|v| v.ln()).sum::<f64>() / vals.len() as f64).exp())
         };
-        let white_pts: Vec<f64> = (0..self.tau.len())
-            .filter(|&i| reliable(i) && (slopes[i] + 0.5).abs() <= slope_tolerance)
-            .filter(|&i| self.adev[i] > 0.0)
-            .map(|i| self.adev[i] * self.tau[i].sqrt())
+        // Quantisation + white: the first run of reliable points that fall at least as
+        // steeply as −1/2 (a flat floor or a rise ends it), the −1 region included.
+        let falling: Vec<usize> = (0..self.tau.len())
+            .filter(|&i| reliable(i) && self.adev[i] > 0.0)
+            .skip_while(|&i| slopes[i] > -0.5 + slope_tolerance) // e.g. an anti-alias filter
+            .take_while(|&i| slopes[i] <= -0.5 + slope_tolerance)
             .collect();
-        let white = geo_mean(&white_pts);
+        let has_white_pt = falling
+            .iter()
+            .any(|&i| (slopes[i] + 0.5).abs() <= slope_tolerance);
+        let has_quant_pt = falling
+            .iter()
+            .any(|&i| (slopes[i] + 1.0).abs() <= 2.0 * slope_tolerance);
+        let fit = if has_white_pt || has_quant_pt {
+            self.fit_quantization_white(&falling)
+        } else {
+            None
+        };
+        let (white, quantization) = match fit {
+            Some((a, b)) => (
+                (has_white_pt && b > 0.0).then(|| b.sqrt()),
+                (has_quant_pt && a > 0.0).then(|| (a / 3.0).sqrt()),
+            ),
+            None => (None, None),
+        };
+        let ci = self.ci_fraction();
+        let white_ci_fraction = match fit {
+            Some((a, b)) if white.is_some() => falling
+                .iter()
+                .filter(|&&i| b / self.tau[i] >= a / (self.tau[i] * self.tau[i]))
+                .map(|&i| ci[i])
+                .min_by(f64::total_cmp),
+            _ => None,
+        };
 
         // Flat minimum: the curve falls (white, quantisation) until it stops falling; the
         // floor is the smallest σ among the reliable points up to just past the first point
-        // whose local slope is ≥ 0. Without such a point the floor is not resolved.
-        let rel: Vec<usize> = (0..self.tau.len()).filter(|&i| reliable(i)).collect();
+        // whose local slope is ≥ 0. Without such a point the floor is not resolved. The
+        // floor lies at or after the end of the fitted quantisation/white run (a bump at
+        // short τ, e.g. undithered quantisation, is not a bias-instability floor).
+        let first = falling.last().copied().unwrap_or(0);
+        let rel: Vec<usize> = (first..self.tau.len()).filter(|&i| reliable(i)).collect();
         let bias_instability = rel
             .iter()
             .position(|&i| i > 0 && slopes[i] >= 0.0)
@@ -233,6 +339,8 @@ impl AllanCurve {
             white,
             bias_instability,
             random_walk,
+            quantization,
+            white_ci_fraction,
         }
     }
 }
