@@ -51,7 +51,15 @@ fn yaml_value(text: &str, key: &str) -> f64 {
         .lines()
         .find(|l| l.starts_with(&format!("{key}:")))
         .unwrap_or_else(|| panic!("{key} missing in\n{text}"));
-    line.split(':').nth(1).unwrap().split('#').next().unwrap().trim().parse().unwrap()
+    line.split(':')
+        .nth(1)
+        .unwrap()
+        .split('#')
+        .next()
+        .unwrap()
+        .trim()
+        .parse()
+        .unwrap()
 }
 
 #[test]
@@ -66,16 +74,27 @@ fn yaml_carries_the_continuous_time_densities_of_the_window() {
         .arg(&yaml)
         .output()
         .unwrap();
-    assert!(out.status.success(), "{}", String::from_utf8_lossy(&out.stderr));
+    assert!(
+        out.status.success(),
+        "{}",
+        String::from_utf8_lossy(&out.stderr)
+    );
     let j: Value = serde_json::from_slice(&out.stdout).unwrap();
     // the window: 300 s at 50 Hz
     let w = j["window_s"].as_array().unwrap();
-    assert!(w[0].as_f64().unwrap() >= 50.0 && w[1].as_f64().unwrap() <= 350.0, "{w:?}");
-    assert!((j["samples"].as_f64().unwrap() - 15001.0).abs() <= 1.0, "{}", j["samples"]);
+    assert!(
+        w[0].as_f64().unwrap() >= 50.0 && w[1].as_f64().unwrap() <= 350.0,
+        "{w:?}"
+    );
+    assert!(
+        (j["samples"].as_f64().unwrap() - 15001.0).abs() <= 1.0,
+        "{}",
+        j["samples"]
+    );
     let y = fs::read_to_string(&yaml).unwrap();
     let arw = 0.05f64.to_radians() / 60.0; // rad/√s = rad/s/√Hz
     let vrw = 0.05 / 60.0; // m/s/√s = m/s²/√Hz
-    // largest of three axes, each within its CI: 3 × the largest reported white δ
+                           // largest of three axes, each within its CI: 3 × the largest reported white δ
     let mut dmax = 0.0f64;
     for s in ["gyro", "accel"] {
         for ax in ["x", "y", "z"] {
@@ -85,13 +104,21 @@ fn yaml_carries_the_continuous_time_densities_of_the_window() {
     assert!(dmax > 0.0 && dmax < 0.2, "δ {dmax}");
     let g = yaml_value(&y, "gyroscope_noise_density");
     let a = yaml_value(&y, "accelerometer_noise_density");
-    assert!((g / arw - 1.0).abs() < 3.0 * dmax, "gyro density {g} vs {arw}");
-    assert!((a / vrw - 1.0).abs() < 3.0 * dmax, "accel density {a} vs {vrw}");
+    assert!(
+        (g / arw - 1.0).abs() < 3.0 * dmax,
+        "gyro density {g} vs {arw}"
+    );
+    assert!(
+        (a / vrw - 1.0).abs() < 3.0 * dmax,
+        "accel density {a} vs {vrw}"
+    );
     assert_eq!(yaml_value(&y, "update_rate"), 50.0);
     // no random walk simulated: the +1/2 slope is absent, the value is a stated bound
     let grw = yaml_value(&y, "gyroscope_random_walk");
     assert!(grw > 0.0);
-    assert!(y.lines().any(|l| l.starts_with("gyroscope_random_walk") && l.contains("upper bound")));
+    assert!(y
+        .lines()
+        .any(|l| l.starts_with("gyroscope_random_walk") && l.contains("upper bound")));
     // per-τ CI in the JSON, one per τ
     let c = &j["gyro"]["x"];
     assert_eq!(

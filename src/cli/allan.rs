@@ -42,9 +42,9 @@ pub struct AllanArgs {
 
 /// `START:END` in seconds (END > START).
 fn parse_window(text: &str) -> Result<(f64, f64), CliError> {
-    let (a, b) = text
-        .split_once(':')
-        .ok_or_else(|| CliError::usage(format!("--window '{text}' must be START:END in seconds")))?;
+    let (a, b) = text.split_once(':').ok_or_else(|| {
+        CliError::usage(format!("--window '{text}' must be START:END in seconds"))
+    })?;
     let parse = |s: &str| {
         s.trim()
             .parse::<f64>()
@@ -54,7 +54,9 @@ fn parse_window(text: &str) -> Result<(f64, f64), CliError> {
     };
     let (a, b) = (parse(a)?, parse(b)?);
     if b <= a {
-        return Err(CliError::usage(format!("--window {text}: END must be after START")));
+        return Err(CliError::usage(format!(
+            "--window {text}: END must be after START"
+        )));
     }
     Ok((a, b))
 }
@@ -350,7 +352,10 @@ pub fn run(args: &AllanArgs) -> Result<(), CliError> {
             curves.gyro[0].tau.first().copied().unwrap_or(0.0),
             curves.gyro[0].tau.last().copied().unwrap_or(0.0)
         );
-        let ci = |f: &Fitted| f.white_ci.map_or_else(|| "".to_string(), |d| format!("±{:.0}%", 100.0 * d));
+        let ci = |f: &Fitted| {
+            f.white_ci
+                .map_or_else(|| "".to_string(), |d| format!("±{:.0}%", 100.0 * d))
+        };
         println!("  gyro   N (ARW, °/√h)        B (°/h) at τ (s)        K (°/h/√h)    Q (″)");
         for k in 0..3 {
             let f = &gconv[k];
@@ -376,10 +381,11 @@ pub fn run(args: &AllanArgs) -> Result<(), CliError> {
                 opt(f.bias_instability.map(|b| b.0), 2),
                 opt(f.bias_instability.map(|b| b.1), 1),
                 opt(f.random_walk, 2),
-                f.quantization.map_or_else(|| "—".to_string(), |q| format!("{q:.2e}"))
+                f.quantization
+                    .map_or_else(|| "—".to_string(), |q| format!("{q:.2e}"))
             );
         }
-        println!("  (N ± its 1σ, δ = 1/√(2(n/m − 1)) of the most reliable white-dominated τ; Q from the −1 slope, fitted with N)");
+        println!("  (N ± its 1σ: the mean δ = 1/√(2(n/m − 1)) of the τ it rests on; Q from a −1 slope at short τ, fitted with N)");
         println!("  (— : the curve has no such region in this log; B needs a flat floor inside the reliable τ range)");
     }
     if let (Some(p), false) = (&args.plot, to_stdout) {
@@ -431,17 +437,34 @@ mod tests {
         };
         let y = kalibr_yaml(&g, &a, 200.0, "x.csv");
         let val = |key: &str| -> f64 {
-            let line = y.lines().find(|l| l.starts_with(&format!("{key}:"))).unwrap();
-            line.split(':').nth(1).unwrap().split('#').next().unwrap().trim().parse().unwrap()
+            let line = y
+                .lines()
+                .find(|l| l.starts_with(&format!("{key}:")))
+                .unwrap();
+            line.split(':')
+                .nth(1)
+                .unwrap()
+                .split('#')
+                .next()
+                .unwrap()
+                .trim()
+                .parse()
+                .unwrap()
         };
         assert_eq!(val("gyroscope_noise_density"), 1.5e-4);
         assert_eq!(val("gyroscope_random_walk"), 2.0e-6);
         assert_eq!(val("accelerometer_noise_density"), 2.0e-3);
         assert_eq!(val("accelerometer_random_walk"), 3.0e-5);
         assert_eq!(val("update_rate"), 200.0);
-        let grw = y.lines().find(|l| l.starts_with("gyroscope_random_walk")).unwrap();
+        let grw = y
+            .lines()
+            .find(|l| l.starts_with("gyroscope_random_walk"))
+            .unwrap();
         assert!(grw.contains("upper bound"), "{grw}");
-        let arw = y.lines().find(|l| l.starts_with("accelerometer_random_walk")).unwrap();
+        let arw = y
+            .lines()
+            .find(|l| l.starts_with("accelerometer_random_walk"))
+            .unwrap();
         assert!(!arw.contains("upper bound"), "{arw}");
     }
 
@@ -472,7 +495,12 @@ mod tests {
         assert!(y.density_from_fit && !y.random_walk_from_fit);
         // K bound: σ(τ_max)·√(3/τ_max) = 0.2·√0.03
         assert!((y.random_walk - 0.2 * 0.03f64.sqrt()).abs() < 1e-15);
-        let y = yaml_noise(&[c.clone(), c.clone(), c], &[fit(None), fit(Some(0.01)), fit(Some(0.01))], &x, 0.01);
+        let y = yaml_noise(
+            &[c.clone(), c.clone(), c],
+            &[fit(None), fit(Some(0.01)), fit(Some(0.01))],
+            &x,
+            0.01,
+        );
         // sample σ of ±1 (n − 1 = 3): √(4/3); × √dt
         assert!(!y.density_from_fit);
         assert!((y.density - (4.0f64 / 3.0 * 0.01).sqrt()).abs() < 1e-12);

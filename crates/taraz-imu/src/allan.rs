@@ -9,12 +9,13 @@
 //! change σ² and keeps the cumulative sums small).
 //!
 //! Reading the curve ([`AllanCurve::noise_fit`]):
-//! - quantisation Q and white noise N (ARW/VRW density) together: σ²(τ) = 3Q²/τ² + N²/τ
-//!   fitted (weighted least squares on σ², relative residuals) over the reliable points
-//!   that fall at least as steeply as −1/2 before the floor; Q = σ(τ)·τ/√3 on the −1
-//!   slope (angle/velocity quantisation, e.g. RLG pulse counts: Q = step/√12), N = σ(τ)√τ
-//!   on the −1/2 slope (the line read at τ = 1 s). Fitting both keeps the −1 region of
-//!   quantised data from inflating N;
+//! - white noise N (ARW/VRW density): from the points on the −1/2 slope, N = σ(τ)√τ, i.e.
+//!   the −1/2 line read at τ = 1 s; when the curve has a −1 region (≥ 3 points; angle or
+//!   velocity quantisation, e.g. RLG pulse counts, Q = step/√12 undithered), quantisation
+//!   Q and N together: σ²(τ) = 3Q²/τ² + N²/τ fitted (least squares on σ², relative
+//!   residuals weighted by 1/δ²) over the first run of reliable points falling at least as
+//!   steeply as −1/2, so that the −1 tail does not inflate N (Q = σ(τ)·τ/√3 on the −1
+//!   slope);
 //! - bias instability B: flat minimum σ_min = 0.664 B ([`crate::spec::FLICKER_FLOOR`]),
 //!   where the curve first stops falling;
 //! - random walk K: from the points on the +1/2 slope, K = σ(τ)√(3/τ), i.e. the +1/2
@@ -87,8 +88,9 @@ pub struct NoiseFit {
     /// Quantisation noise Q (input units × s: rad for gyros, m/s for accelerometers), when
     /// the curve has a −1 slope region.
     pub quantization: Option<f64>,
-    /// Relative 1σ uncertainty of [`Self::white`]: δ(τ) ([`AllanCurve::ci_fraction`]) of
-    /// the most reliable point where the white term dominates σ².
+    /// Relative 1σ uncertainty of [`Self::white`]: the mean δ(τ)
+    /// ([`AllanCurve::ci_fraction`]) of the points it rests on (the −1/2 points, or those
+    /// where the white term dominates the joint fit) — an upper bound for their average.
     pub white_ci_fraction: Option<f64>,
 }
 
@@ -279,29 +281,52 @@ impl AllanCurve {
         let has_white_pt = falling
             .iter()
             .any(|&i| (slopes[i] + 0.5).abs() <= slope_tolerance);
-        let has_quant_pt = falling
-            .iter()
-            .any(|&i| (slopes[i] + 1.0).abs() <= 2.0 * slope_tolerance);
-        let fit = if has_white_pt || has_quant_pt {
-            self.fit_quantization_white(&falling)
-        } else {
-            None
-        };
-        let (white, quantization) = match fit {
-            Some((a, b)) => (
-                (has_white_pt && b > 0.0).then(|| b.sqrt()),
-                (has_quant_pt && a > 0.0).then(|| (a / 3.0).sqrt()),
-            ),
-            None => (None, None),
-        };
+        // a quantisation region: the curve *starts* on −1 ± 2·tol for at least 3 points
+        // (quantisation dominates the shortest τ; a steep stretch later in the curve, e.g.
+        // a decimation filter's or a vibration's shape, is not one)
+        let quant_pts = (0..self.tau.len())
+            .take_while(|&i| reliable(i) && (slopes[i] + 1.0).abs() <= 2.0 * slope_tolerance)
+            .count();
         let ci = self.ci_fraction();
-        let white_ci_fraction = match fit {
-            Some((a, b)) if white.is_some() => falling
+        // N's relative 1σ: the mean δ of the points it rests on — the sd of an average of
+        // correlated estimates is at most the average sd (exact when fully correlated)
+        let mean_of = |it: &mut dyn Iterator<Item = f64>| -> Option<f64> {
+            let (mut s, mut k) = (0.0, 0usize);
+            for v in it {
+                s += v;
+                k += 1;
+            }
+            (k > 0).then(|| s / k as f64)
+        };
+        let (white, quantization, white_ci_fraction) = if quant_pts >= 3 {
+            match self.fit_quantization_white(&falling) {
+                Some((a, b)) => {
+                    let white = (has_white_pt && b > 0.0).then(|| b.sqrt());
+                    // δ: mean over the points where the white term dominates σ²
+                    let d = white.and_then(|_| {
+                        mean_of(
+                            &mut falling
+                                .iter()
+                                .filter(|&&i| b / self.tau[i] >= a / (self.tau[i] * self.tau[i]))
+                                .map(|&i| ci[i]),
+                        )
+                    });
+                    (white, (a > 0.0).then(|| (a / 3.0).sqrt()), d)
+                }
+                None => (None, None, None),
+            }
+        } else {
+            // no quantisation: N from the points on the −1/2 slope (geometric mean)
+            let idx: Vec<usize> = (0..self.tau.len())
+                .filter(|&i| reliable(i) && (slopes[i] + 0.5).abs() <= slope_tolerance)
+                .filter(|&i| self.adev[i] > 0.0)
+                .collect();
+            let pts: Vec<f64> = idx
                 .iter()
-                .filter(|&&i| b / self.tau[i] >= a / (self.tau[i] * self.tau[i]))
-                .map(|&i| ci[i])
-                .min_by(f64::total_cmp),
-            _ => None,
+                .map(|&i| self.adev[i] * self.tau[i].sqrt())
+                .collect();
+            let d = mean_of(&mut idx.iter().map(|&i| ci[i]));
+            (geo_mean(&pts), None, d)
         };
 
         // Flat minimum: the curve falls (white, quantisation) until it stops falling; the

@@ -79,12 +79,22 @@ fn quantised_rlg_white_noise_recovered_within_ci() {
             (q_hat / q - 1.0).abs() < 0.10,
             "seed {seed}: Q {q_hat:.3e} vs {q:.3e}"
         );
-        // the white-only reading is inflated beyond the CI (what the joint fit fixes)
+        // the white-only reading is inflated beyond the 1σ CI, and the joint fit's error is
+        // less than half of its (what the −1 region does to a white-only fit)
         let old = white_only(&c, opts.slope_tolerance);
+        eprintln!(
+            "seed {seed}: N/N₀ {:.3} (δ {d:.3}), white-only {:.3}",
+            n_hat / white,
+            old / white
+        );
         assert!(
-            old / white - 1.0 > 2.0 * d,
+            old / white - 1.0 > d,
             "seed {seed}: white-only {:.3}",
             old / white
+        );
+        assert!(
+            (n_hat / white - 1.0).abs() < 0.5 * (old / white - 1.0),
+            "seed {seed}"
         );
     }
 }
