@@ -337,15 +337,36 @@ pub fn run(args: &AlignArgs) -> Result<(), CliError> {
         out.stage_json(Path::new(target), &to_json(&ctx, &outcomes))?;
     }
     if let Some(p) = &args.plot {
-        let rep = outcomes
+        // every method that recorded a history (all of them on --method all), overlaid
+        let reps: Vec<_> = outcomes
             .iter()
-            .rev()
             .filter_map(|(_, r)| r.as_ref().ok())
-            .find(|r| r.history.is_some())
-            .ok_or_else(|| {
-                CliError::usage("--plot needs a filter method (traditional, proposed or all)")
-            })?;
-        plot::stage_alignment(&mut out, p, &plot_data(&ctx, rep)?)?;
+            .filter(|r| r.history.is_some())
+            .collect();
+        match reps.as_slice() {
+            [] => {
+                return Err(CliError::usage(
+                    "--plot needs a filter method (traditional, proposed or all)",
+                ))
+            }
+            [rep] => plot::stage_alignment(&mut out, p, &plot_data(&ctx, rep)?)?,
+            _ => {
+                let data: Vec<_> = reps
+                    .iter()
+                    .map(|r| plot_data(&ctx, r).map(|d| (r.method.name(), d)))
+                    .collect::<Result<_, _>>()?;
+                let pairs: Vec<(&str, &plot::AlignPlot)> =
+                    data.iter().map(|(n, d)| (*n, d)).collect();
+                let title = data[0].1.title.replace(
+                    &format!("{} method", data[0].0),
+                    &format!(
+                        "{} methods",
+                        data.iter().map(|(n, _)| *n).collect::<Vec<_>>().join(", ")
+                    ),
+                );
+                plot::stage_alignment_methods(&mut out, p, &title, &pairs)?;
+            }
+        }
     }
     out.commit()?;
     if !json_to_stdout {

@@ -387,7 +387,8 @@ pub fn to_json(ctx: &Context, outcomes: &[Outcome]) -> Value {
 }
 
 /// Plot data of a report's history: attitude (or its error against the truth) and the
-/// six biases with ±3σ.
+/// six biases with ±3σ, against the log's time stamps; the last point of every panel is
+/// the printed estimate and σ (the filter's running σ before it).
 pub fn plot_data(ctx: &Context, rep: &MethodReport) -> Result<AlignPlot, CliError> {
     let hist = rep.history.as_deref().unwrap_or(&[]);
     if hist.is_empty() {
@@ -395,7 +396,8 @@ pub fn plot_data(ctx: &Context, rep: &MethodReport) -> Result<AlignPlot, CliErro
             "--plot: the filter recorded no history (log shorter than one update interval)",
         ));
     }
-    let t: Vec<f64> = hist.iter().map(|h| h.t).collect();
+    // absolute time: the log's time stamps (history rows count from the span's start)
+    let t: Vec<f64> = hist.iter().map(|h| ctx.window.0 + h.t).collect();
     let truth = ctx.truth.as_ref();
     let mut panels = Vec::new();
     for (i, name) in ["roll", "pitch", "heading"].iter().enumerate() {
@@ -425,14 +427,21 @@ pub fn plot_data(ctx: &Context, rep: &MethodReport) -> Result<AlignPlot, CliErro
                 euler_sigma(&a, &cov)[i] / DEG * scale
             })
             .collect();
-        panels.push(Series {
+        let mut s = Series {
             title: label,
             unit: unit.into(),
             center: values,
             sigma,
             truth: truth.map(|_| 0.0),
             center_is_error: truth.is_some(),
-        });
+        };
+        // the band ends at the printed value and σ (the result's full covariance)
+        let end = match truth {
+            Some(tr) => wrap_deg(rep.euler[i] / DEG - tr.attitude_deg[i]) * 3600.0,
+            None => rep.euler[i] / DEG,
+        };
+        plot::end_at(&mut s, Some(end), rep.euler_sigma[i] / DEG * scale);
+        panels.push(s);
     }
     for k in 0..6 {
         let (scale, unit, tv, kind) = if k < 3 {
@@ -450,14 +459,23 @@ pub fn plot_data(ctx: &Context, rep: &MethodReport) -> Result<AlignPlot, CliErro
                 "gyro bias",
             )
         };
-        panels.push(Series {
+        let mut s = Series {
             title: format!("{kind} {}", ["x", "y", "z"][k % 3]),
             unit: unit.into(),
             center: hist.iter().map(|h| h.bias[k] / scale).collect(),
             sigma: hist.iter().map(|h| h.bias_sigma[k] / scale).collect(),
             truth: tv,
             center_is_error: false,
-        });
+        };
+        let (b, bs) = if k < 3 {
+            (rep.accel_bias[k], rep.accel_bias_sigma[k])
+        } else {
+            (rep.gyro_bias[k - 3], rep.gyro_bias_sigma[k - 3])
+        };
+        if let Some(bs) = bs {
+            plot::end_at(&mut s, b.map(|v| v / scale), bs / scale);
+        }
+        panels.push(s);
     }
     let name = Path::new(&ctx.source)
         .file_name()
@@ -473,4 +491,125 @@ pub fn plot_data(ctx: &Context, rep: &MethodReport) -> Result<AlignPlot, CliErro
         t,
         panels,
     })
+}
+
+#[cfg(test)]
+mod plot_tests {
+    use super::*;
+    use clap::Parser;
+
+    #[derive(Parser)]
+    struct Wrap {
+        #[command(flatten)]
+        a: AlignArgs,
+    }
+
+    /// The plot's band ends at the printed σ (attitude in the truth's arcsec and in
+    /// degrees, biases in µg and °/h) and at the printed estimate; time is absolute.
+    /// The history's own last σ differs (diagonal-only ε covariance, the proposed
+    /// method's reported covariance), which is what this guards.
+    #[test]
+    fn plot_band_ends_at_the_printed_sigma() {
+        let args = Wrap::parse_from([
+            "x", "log.csv", "--lat", "34.35", "--lon", "58.68", "--height", "1000",
+        ])
+        .a;
+        let known = taraz_scenario::Scenario::paper().mode;
+        for (mode, method) in [
+            (
+                taraz_scenario::ScenarioMode::UnknownAttitude,
+                Method::Traditional,
+            ),
+            (
+                taraz_scenario::ScenarioMode::UnknownAttitude,
+                Method::Proposed,
+            ),
+            (known, Method::Traditional),
+            (known, Method::Proposed),
+        ] {
+            let mut s = taraz_scenario::Scenario::paper();
+            s.duration = 30.0;
+            s.rate_hz = 20.0;
+            s.mode = mode;
+            let mut cfg = s.config(1);
+            cfg.record_history = true;
+            let r = taraz_align::align(s.stream(1).unwrap(), &cfg, method).unwrap();
+            let rep = MethodReport::new(&r, &cfg);
+            for truth in [
+                None,
+                Some(Truth {
+                    attitude_deg: [1.0, -2.0, 30.0],
+                    accel_bias_ug: [250.0, -200.0, -250.0],
+                    gyro_bias_deg_h: [2.0, 1.5, 2.5],
+                }),
+            ] {
+                let arcsec = truth.is_some();
+                let ctx = Context {
+                    args: &args,
+                    source: "log.csv".into(),
+                    full_span: (100.0, 130.0, 601),
+                    rate: 20.0,
+                    window: (100.0, 130.0),
+                    samples: 601,
+                    how: "whole log",
+                    why: String::new(),
+                    seen: DataNoise {
+                        arw: [0.0; 3],
+                        vrw: [0.0; 3],
+                        from_allan: true,
+                    },
+                    noise: (0.0, 0.0),
+                    origin: NoiseOrigin::Given,
+                    known: matches!(mode, taraz_scenario::ScenarioMode::KnownAttitude { .. })
+                        .then_some([1.0, -2.0, 30.0]),
+                    truth,
+                    priors: (cfg.priors.accel_bias, cfg.priors.gyro_bias),
+                };
+                let p = plot_data(&ctx, &rep).unwrap();
+                // absolute time: the window's start plus the history's offsets
+                let h = rep.history.as_ref().unwrap();
+                assert_eq!(p.t[0], 100.0 + h[0].t);
+                let k = if arcsec { 3600.0 } else { 1.0 };
+                for i in 0..3 {
+                    let s = &p.panels[i];
+                    let printed = rep.euler_sigma[i] / DEG * k;
+                    let (up, _) = plot::band(s);
+                    let half = up.last().unwrap()
+                        - if s.center_is_error {
+                            0.0
+                        } else {
+                            *s.center.last().unwrap()
+                        };
+                    assert!(
+                        (half - 3.0 * printed).abs() <= 1e-9 * printed,
+                        "{method:?} {i}: {half} vs 3×{printed}"
+                    );
+                }
+                for c in 0..6 {
+                    let (sig, scale) = if c < 3 {
+                        (rep.accel_bias_sigma[c], MICRO_G)
+                    } else {
+                        (rep.gyro_bias_sigma[c - 3], DEG_PER_H)
+                    };
+                    let s = &p.panels[3 + c];
+                    let printed = sig.unwrap() / scale;
+                    assert!(
+                        (s.sigma.last().unwrap() - printed).abs() <= 1e-12 * printed,
+                        "{method:?} bias {c}"
+                    );
+                    let est = if c < 3 {
+                        rep.accel_bias[c]
+                    } else {
+                        rep.gyro_bias[c - 3]
+                    };
+                    if let Some(b) = est {
+                        assert!(
+                            (s.center.last().unwrap() - b / scale).abs()
+                                <= 1e-9 * (b / scale).abs().max(1.0)
+                        );
+                    }
+                }
+            }
+        }
+    }
 }

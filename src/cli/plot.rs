@@ -49,12 +49,35 @@ pub struct Series {
     pub center_is_error: bool,
 }
 
+/// Sets the last point of a panel to `center` (when given) and `sigma`: the value and σ
+/// the text report prints, so the band ends where the report does.
+pub fn end_at(s: &mut Series, center: Option<f64>, sigma: f64) {
+    if let Some(c) = center {
+        if let Some(last) = s.center.last_mut() {
+            *last = c;
+        }
+    }
+    if let Some(last) = s.sigma.last_mut() {
+        *last = sigma;
+    }
+}
+
+/// The ±3σ band of a panel: (upper, lower), around the estimate, or around 0 for errors.
+pub fn band(s: &Series) -> (Vec<f64>, Vec<f64>) {
+    let n = s.center.len().min(s.sigma.len());
+    let base = |i: usize| if s.center_is_error { 0.0 } else { s.center[i] };
+    (
+        (0..n).map(|i| base(i) + 3.0 * s.sigma[i]).collect(),
+        (0..n).map(|i| base(i) - 3.0 * s.sigma[i]).collect(),
+    )
+}
+
 /// Data of the alignment plot: attitude panels then bias panels.
 #[derive(Debug, Clone, PartialEq)]
 pub struct AlignPlot {
     /// Figure title (names the log and the method).
     pub title: String,
-    /// Time of each row, s since the first sample used.
+    /// Time of each row, s (`taraz align`: the log's time stamps).
     pub t: Vec<f64>,
     /// Panels, drawn row-wise three per row.
     pub panels: Vec<Series>,
@@ -193,13 +216,7 @@ fn draw_series_panel<DB: DrawingBackend>(
     s: &Series,
 ) -> Result<(), DrawErr> {
     let n = t.len().min(s.center.len()).min(s.sigma.len());
-    let base: Vec<f64> = if s.center_is_error {
-        vec![0.0; n]
-    } else {
-        s.center[..n].to_vec()
-    };
-    let upper: Vec<f64> = (0..n).map(|i| base[i] + 3.0 * s.sigma[i]).collect();
-    let lower: Vec<f64> = (0..n).map(|i| base[i] - 3.0 * s.sigma[i]).collect();
+    let (upper, lower) = band(s);
     // Scale the y axis to the estimate and the band after the first quarter (the early
     // band is the prior and would flatten everything else), plus the truth.
     let skip = n / 4;
@@ -274,6 +291,134 @@ fn draw_series_panel<DB: DrawingBackend>(
         .draw()
         .map_err(de)?;
     Ok(())
+}
+
+/// Colours of the methods overlaid in one alignment plot (estimate line, band fill).
+const METHOD_COLORS: [RGBColor; 4] = [
+    RGBColor(31, 119, 180),
+    RGBColor(255, 127, 14),
+    RGBColor(44, 160, 44),
+    RGBColor(148, 103, 189),
+];
+
+/// One panel with several methods: each method's estimate and ±3σ band in its colour.
+fn draw_methods_panel<DB: DrawingBackend>(
+    area: &DrawingArea<DB, Shift>,
+    items: &[(&str, &[f64], &Series)],
+) -> Result<(), DrawErr> {
+    let Some(&(_, _, first)) = items.first() else {
+        return Ok(());
+    };
+    let mut ys = Vec::new();
+    let mut xs = Vec::new();
+    for (_, t, s) in items {
+        let n = t.len().min(s.center.len()).min(s.sigma.len());
+        let (up, lo) = band(s);
+        let skip = n / 4;
+        ys.extend_from_slice(&s.center[..n]);
+        ys.extend_from_slice(&up[skip..n]);
+        ys.extend_from_slice(&lo[skip..n]);
+        xs.extend_from_slice(&t[..n]);
+        if let Some(tv) = s.truth {
+            ys.push(tv);
+        }
+    }
+    let (y0, y1) = range_of(ys.iter());
+    let (x0, x1) = range_of(xs.iter());
+    let mut chart = ChartBuilder::on(area)
+        .caption(&first.title, ("sans-serif", 18))
+        .margin(8)
+        .x_label_area_size(36)
+        .y_label_area_size(70)
+        .build_cartesian_2d(x0..x1, y0..y1)
+        .map_err(de)?;
+    chart
+        .configure_mesh()
+        .x_desc("time (s)")
+        .y_desc(first.unit.as_str())
+        .label_style(("sans-serif", 13))
+        .light_line_style(RGBColor(235, 235, 235))
+        .draw()
+        .map_err(de)?;
+    for (k, (name, t, s)) in items.iter().enumerate() {
+        let c = METHOD_COLORS[k % METHOD_COLORS.len()];
+        let n = t.len().min(s.center.len()).min(s.sigma.len());
+        let (up, lo) = band(s);
+        let poly: Vec<(f64, f64)> = (0..n)
+            .map(|i| (t[i], up[i].min(y1).max(y0)))
+            .chain((0..n).rev().map(|i| (t[i], lo[i].min(y1).max(y0))))
+            .collect();
+        chart
+            .draw_series(std::iter::once(Polygon::new(poly, c.mix(0.12).filled())))
+            .map_err(de)?;
+        chart
+            .draw_series(LineSeries::new(
+                (0..n).map(|i| (t[i], s.center[i])),
+                c.stroke_width(2),
+            ))
+            .map_err(de)?
+            .label(format!("{name} ±3σ"))
+            .legend(move |(x, y)| PathElement::new(vec![(x, y), (x + 18, y)], c.stroke_width(2)));
+    }
+    if let Some(tv) = first.truth {
+        chart
+            .draw_series(DashedLineSeries::new(
+                vec![(x0, tv), (x1, tv)],
+                8,
+                5,
+                RED.stroke_width(2),
+            ))
+            .map_err(de)?
+            .label(if first.center_is_error {
+                "zero error"
+            } else {
+                "truth"
+            })
+            .legend(|(x, y)| PathElement::new(vec![(x, y), (x + 18, y)], RED.stroke_width(2)));
+    }
+    chart
+        .configure_series_labels()
+        .position(SeriesLabelPosition::UpperRight)
+        .label_font(("sans-serif", 12))
+        .background_style(WHITE.mix(0.8))
+        .border_style(BLACK.mix(0.4))
+        .draw()
+        .map_err(de)?;
+    Ok(())
+}
+
+/// Alignment plot of several methods (`--method all`), staged into `out`: the methods'
+/// panels (same layout, as [`stage_alignment`]) overlaid, each estimate with its ±3σ band
+/// in its own colour. `plots` pairs a method name with its data; one plot is
+/// [`stage_alignment`].
+pub fn stage_alignment_methods(
+    out: &mut Outputs,
+    path: &Path,
+    title: &str,
+    plots: &[(&str, &AlignPlot)],
+) -> Result<(), CliError> {
+    if plots
+        .iter()
+        .all(|(_, p)| p.t.is_empty() || p.panels.is_empty())
+    {
+        return Err(CliError::usage(
+            "nothing to plot: the time history is empty",
+        ));
+    }
+    let panels = plots.iter().map(|(_, p)| p.panels.len()).max().unwrap_or(0);
+    let rows = panels.div_ceil(3);
+    with_area!(out, path, ALIGN_SIZE, |root: &DrawingArea<_, Shift>| {
+        let inner = titled(root, title)?;
+        let cells = inner.split_evenly((rows, 3));
+        for (j, cell) in cells.iter().enumerate().take(panels) {
+            let items: Vec<(&str, &[f64], &Series)> = plots
+                .iter()
+                .filter_map(|(name, p)| p.panels.get(j).map(|s| (*name, p.t.as_slice(), s)))
+                .collect();
+            draw_methods_panel(cell, &items)?;
+        }
+        Ok(())
+    })
 }
 
 fn titled<DB: DrawingBackend>(
