@@ -12,6 +12,14 @@ pub enum Loc {
     Line(usize),
     /// 0-based sample index in an in-memory log.
     Sample(usize),
+    /// A span of an in-memory log, 0-based sample indices `first..=last` (for a value
+    /// computed over many samples, such as a mean).
+    Span {
+        /// First sample of the span.
+        first: usize,
+        /// Last sample of the span.
+        last: usize,
+    },
 }
 
 impl fmt::Display for Loc {
@@ -19,6 +27,7 @@ impl fmt::Display for Loc {
         match self {
             Loc::Line(n) => write!(f, "line {n}"),
             Loc::Sample(i) => write!(f, "sample {i}"),
+            Loc::Span { first, last } => write!(f, "samples {first}-{last}"),
         }
     }
 }
@@ -86,8 +95,9 @@ pub enum ImuError {
         /// The offending value.
         value: f64,
     },
-    /// The time stamp does not increase.
-    #[error("{loc}: time {t} s is not after the previous time {t_prev} s, expected strictly increasing time")]
+    /// The time stamp does not increase (a repeated time stamp; see [`ImuError::OutOfOrder`]
+    /// for rows whose time goes backwards).
+    #[error("{loc}: time {t} s is not after the previous time {t_prev} s (a repeated time stamp: a duplicated row?), expected strictly increasing time; remove the repeated row")]
     TimeNotIncreasing {
         /// Location of the row or sample.
         loc: Loc,
@@ -96,8 +106,19 @@ pub enum ImuError {
         /// This time stamp (s).
         t: f64,
     },
+    /// Rows out of time order: the time goes backwards (rows swapped, or files joined in
+    /// the wrong order).
+    #[error("{loc}: rows out of order: t = {t} s comes after t = {t_prev} s, expected increasing time; sort the rows by time, e.g. (head -n 1 IN; tail -n +2 IN | sort -t, -k1,1g) > OUT")]
+    OutOfOrder {
+        /// Location of the first row whose time is earlier than the row before it.
+        loc: Loc,
+        /// Time of the row before (s).
+        t_prev: f64,
+        /// This row's time (s).
+        t: f64,
+    },
     /// A gap between two samples is larger than allowed.
-    #[error("{loc}: gap of {dt} s after t = {t_prev} s, expected at most {max} s (1.5 x nominal interval {nominal} s); set allow_gaps to accept")]
+    #[error("{loc}: gap of {} s after t = {t_prev} s ({} missing samples?), expected at most {} s ({} x the nominal interval {} s); if the recording has gaps, allow them (--allow-gaps, TimingRules::allow_gaps)", Sig(*.dt), Sig((*.dt / *.nominal - 1.0).round()), Sig(*.max), Sig(*.max / *.nominal), Sig(*.nominal))]
     Gap {
         /// Location of the row or sample after the gap.
         loc: Loc,
@@ -111,7 +132,7 @@ pub enum ImuError {
         nominal: f64,
     },
     /// The sample interval does not match the nominal one.
-    #[error("{loc}: sample interval {dt} s is inconsistent with the nominal interval {nominal} s, expected {expected}")]
+    #[error("{loc}: sample interval {} s is inconsistent with the nominal interval {} s, expected {expected}", Sig(*.dt), Sig(*.nominal))]
     RateInconsistent {
         /// Location of the row or sample.
         loc: Loc,
@@ -135,10 +156,12 @@ pub enum ImuError {
         have: String,
     },
     /// The mean specific force is not near gravity for a log said to be static.
-    #[error("{loc}: mean |f| = {mean_f} m/s^2, expected about {expected} m/s^2 at rest; {hint}")]
+    #[error("{loc} (t = {}..{} s): mean |f| = {} m/s^2, expected about {} m/s^2 at rest; {hint}", .t_span[0], .t_span[1], Sig(*.mean_f), Sig(*.expected))]
     GravityMismatch {
         /// Location (the range of samples averaged).
         loc: Loc,
+        /// Time of the first and last sample averaged (s).
+        t_span: [f64; 2],
         /// Mean specific-force magnitude found (m/s^2).
         mean_f: f64,
         /// Gravity expected (m/s^2).
@@ -148,11 +171,17 @@ pub enum ImuError {
     },
     /// Gyro magnitudes are impossible for a sensor at rest.
     #[error(
-        "{loc}: mean |omega| = {magnitude} rad/s, expected below {limit} rad/s at rest; {hint}"
+        "{loc} (t = {}..{} s): mean |omega| = {} rad/s, expected below {} rad/s at rest; {hint}",
+        .t_span[0],
+        .t_span[1],
+        Sig(*.magnitude),
+        Sig(*.limit)
     )]
     GyroTooLarge {
         /// Location (the range of samples averaged).
         loc: Loc,
+        /// Time of the first and last sample averaged (s).
+        t_span: [f64; 2],
         /// Mean angular-rate magnitude found (rad/s).
         magnitude: f64,
         /// Limit (rad/s).
@@ -167,6 +196,49 @@ pub enum ImuError {
         loc: Loc,
         /// Largest accepted length (bytes).
         max: usize,
+    },
+    /// A text encoding other than UTF-8 (UTF-16 or UTF-32 byte-order mark, NUL bytes).
+    #[error("{loc}: the file is {found} text, expected UTF-8 (or ASCII); convert it, e.g. iconv -f {iconv} -t UTF-8 IN > OUT")]
+    Encoding {
+        /// Location of the line where it was seen.
+        loc: Loc,
+        /// The encoding found (e.g. "UTF-16 little-endian").
+        found: String,
+        /// The name of the encoding for `iconv -f`.
+        iconv: String,
+    },
+    /// Lines end with a bare carriage return (classic Mac OS), not LF or CR LF.
+    #[error("{loc}: lines end with CR only (old Mac OS line endings), expected LF or CR LF line endings; convert them, e.g. tr '\\r' '\\n' < IN > OUT")]
+    CrLineEndings {
+        /// Location of the (apparent) line.
+        loc: Loc,
+    },
+    /// A column name appears twice in the header, or explicit column names pick one
+    /// column twice.
+    #[error("{loc}: column '{name}' {what}, expected each column once; {fix}")]
+    DuplicateColumn {
+        /// Location of the header line.
+        loc: Loc,
+        /// The repeated column name.
+        name: String,
+        /// How it is repeated (e.g. "appears twice in the header (columns 2 and 3)").
+        what: String,
+        /// What to do.
+        fix: String,
+    },
+    /// The time column is not in seconds (milli-, micro- or nanoseconds, e.g. an epoch).
+    #[error("{loc}: time stamps step by {} per row, a sample rate of {} Hz if they were seconds; expected seconds: they look like {unit} ({} Hz); divide the time column by {} (or read with ReadOptions::time_unit = {short})", Sig(*.dt), Sig(1.0 / *.dt), Sig(*.factor / *.dt), Sig(*.factor))]
+    TimeUnit {
+        /// Location of the second data row.
+        loc: Loc,
+        /// First interval, in the file's unit.
+        dt: f64,
+        /// The likely unit ("microseconds", ...).
+        unit: String,
+        /// Its short name (`ms`, `us`, `ns`).
+        short: String,
+        /// File units per second (1e3, 1e6, 1e9).
+        factor: f64,
     },
     /// A line is not valid UTF-8.
     #[error("{loc}: text is not valid UTF-8, expected a UTF-8 (or ASCII) text file")]
@@ -219,6 +291,33 @@ impl ImuError {
             name: name.to_string(),
             value,
             expected: expected.to_string(),
+        }
+    }
+}
+
+/// Displays a number with 4 significant digits (`0.02`, `96.06`, `1.962e3`), for values
+/// measured from data (intervals, means) whose last digits are rounding noise.
+#[derive(Debug, Clone, Copy)]
+pub struct Sig(pub f64);
+
+impl fmt::Display for Sig {
+    fn fmt(&self, f: &mut fmt::Formatter<'_>) -> fmt::Result {
+        let x = self.0;
+        if x == 0.0 || !x.is_finite() {
+            return write!(f, "{x}");
+        }
+        let e = x.abs().log10().floor() as i32;
+        if (-4..6).contains(&e) {
+            let decimals = (3 - e).max(0) as usize;
+            let s = format!("{x:.decimals$}");
+            let s = if s.contains('.') {
+                s.trim_end_matches('0').trim_end_matches('.')
+            } else {
+                &s
+            };
+            f.write_str(s)
+        } else {
+            write!(f, "{x:.3e}")
         }
     }
 }

@@ -30,6 +30,45 @@ pub enum GyroUnit {
     DegPerH,
 }
 
+/// Unit of the time column (converted to seconds on read).
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Default)]
+pub enum TimeUnit {
+    /// Seconds (`s`).
+    #[default]
+    S,
+    /// Milliseconds (`ms`).
+    Ms,
+    /// Microseconds (`us`, `µs`).
+    Us,
+    /// Nanoseconds (`ns`).
+    Ns,
+}
+
+impl TimeUnit {
+    /// Time-column units per second (1, 1e3, 1e6, 1e9): seconds = value / this.
+    pub fn per_second(self) -> f64 {
+        match self {
+            TimeUnit::S => 1.0,
+            TimeUnit::Ms => 1e3,
+            TimeUnit::Us => 1e6,
+            TimeUnit::Ns => 1e9,
+        }
+    }
+}
+
+impl FromStr for TimeUnit {
+    type Err = ImuError;
+    fn from_str(s: &str) -> Result<Self, ImuError> {
+        match norm_unit(s).as_str() {
+            "s" | "sec" => Ok(TimeUnit::S),
+            "ms" => Ok(TimeUnit::Ms),
+            "us" | "µs" => Ok(TimeUnit::Us),
+            "ns" => Ok(TimeUnit::Ns),
+            _ => Err(unit_err(s, "time", "s, ms, us, ns")),
+        }
+    }
+}
+
 /// Unit of specific-force columns.
 #[derive(Debug, Clone, Copy, PartialEq, Eq, Default)]
 pub enum AccelUnit {
@@ -162,6 +201,9 @@ pub struct ReadOptions {
     pub nominal_dt: Option<f64>,
     /// Timing rules (gap and rate limits).
     pub timing: TimingRules,
+    /// Unit of the time column (`None`: seconds, and a first interval over 1 s is
+    /// refused as a time column in ms, µs or ns; `Some(TimeUnit::S)` accepts it).
+    pub time_unit: Option<TimeUnit>,
 }
 
 const TIME_NAMES: [&str; 7] = ["t", "time", "t_s", "time_s", "timestamp", "sec", "seconds"];
@@ -210,6 +252,16 @@ enum Delim {
 }
 
 impl Delim {
+    /// The delimiter byte (`None`: runs of ASCII whitespace).
+    fn byte(self) -> Option<u8> {
+        match self {
+            Delim::Comma => Some(b','),
+            Delim::Semicolon => Some(b';'),
+            Delim::Tab => Some(b'\t'),
+            Delim::Whitespace => None,
+        }
+    }
+
     fn detect(header: &str) -> Delim {
         if header.contains(',') {
             Delim::Comma
@@ -350,6 +402,24 @@ impl Layout {
                 expected: "t,gx,gy,gz,ax,ay,az".to_string(),
             });
         }
+        let mut seen = std::collections::HashMap::with_capacity(names.len());
+        for (j, n) in names.iter().enumerate() {
+            if n.is_empty() {
+                continue;
+            }
+            if let Some(i) = seen.insert(n.as_str(), j) {
+                return Err(ImuError::DuplicateColumn {
+                    loc,
+                    name: excerpt(n),
+                    what: format!(
+                        "appears twice in the header (columns {} and {})",
+                        i + 1,
+                        j + 1
+                    ),
+                    fix: "rename or remove one of them".to_string(),
+                });
+            }
+        }
         let unknown = |missing: &str, expected: String| ImuError::UnknownColumns {
             loc,
             missing: missing.to_string(),
@@ -423,10 +493,25 @@ impl Layout {
             DataForm::Increment => 1.0,
         };
         let mut roles = vec![NO_ROLE; names.len()];
-        roles[t_col] = 0;
-        for k in 0..3 {
-            roles[g_cols[k]] = 1 + k as u8;
-            roles[a_cols[k]] = 4 + k as u8;
+        const ROLE_NAMES: [&str; 7] = [
+            "time", "gyro x", "gyro y", "gyro z", "accel x", "accel y", "accel z",
+        ];
+        let cols = [
+            t_col, g_cols[0], g_cols[1], g_cols[2], a_cols[0], a_cols[1], a_cols[2],
+        ];
+        for (role, &col) in cols.iter().enumerate() {
+            if roles[col] != NO_ROLE {
+                return Err(ImuError::DuplicateColumn {
+                    loc,
+                    name: excerpt(&names[col]),
+                    what: format!(
+                        "is given for both {} and {}",
+                        ROLE_NAMES[roles[col] as usize], ROLE_NAMES[role]
+                    ),
+                    fix: "name 7 different columns: TIME,GX,GY,GZ,AX,AY,AZ".to_string(),
+                });
+            }
+            roles[col] = role as u8;
         }
         Ok(Layout {
             roles,
@@ -459,7 +544,7 @@ impl Layout {
     }
 }
 
-/// A data row as parsed, before timing and unit conversion.
+/// A data row as parsed, before timing and unit conversion (time already in seconds).
 #[derive(Debug, Clone, Copy)]
 struct Row {
     line: usize,
@@ -468,130 +553,175 @@ struct Row {
     a: Vector3<f64>,
 }
 
-/// Exact powers of ten representable in an `f64` (10^0 ..= 10^22).
-const POW10: [f64; 23] = [
-    1e0, 1e1, 1e2, 1e3, 1e4, 1e5, 1e6, 1e7, 1e8, 1e9, 1e10, 1e11, 1e12, 1e13, 1e14, 1e15, 1e16,
-    1e17, 1e18, 1e19, 1e20, 1e21, 1e22,
-];
-
-/// Fast path for plain decimals (Clinger): when the significant digits form an integer
-/// m ≤ 2^53 and the decimal exponent e has |e| ≤ 22, both m and 10^|e| are exact `f64`s and
-/// one multiplication or division gives the correctly rounded result. Returns `None` for
-/// anything else (the caller then uses `str::parse`, which is also correctly rounded).
-#[inline]
-fn parse_fast(s: &[u8]) -> Option<f64> {
-    let mut i = 0;
-    let neg = match s.first() {
-        Some(b'-') => {
-            i = 1;
-            true
-        }
-        Some(b'+') => {
-            i = 1;
-            false
-        }
-        _ => false,
-    };
-    let mut m: u64 = 0;
-    let mut digits = 0u32; // significant digits accumulated in m
-    let mut any = false;
-    let mut exp: i32 = 0;
-    while let Some(&c) = s.get(i) {
-        if !c.is_ascii_digit() {
-            break;
-        }
-        any = true;
-        if m != 0 || c != b'0' {
-            digits += 1;
-            if digits > 19 {
-                return None;
-            }
-            m = m * 10 + u64::from(c - b'0');
-        }
-        i += 1;
-    }
-    if s.get(i) == Some(&b'.') {
-        i += 1;
-        while let Some(&c) = s.get(i) {
-            if !c.is_ascii_digit() {
-                break;
-            }
-            any = true;
-            if m != 0 || c != b'0' {
-                digits += 1;
-                if digits > 19 {
-                    return None;
-                }
-                m = m * 10 + u64::from(c - b'0');
-            }
-            exp -= 1;
-            i += 1;
-        }
-    }
-    if !any {
-        return None;
-    }
-    if matches!(s.get(i), Some(b'e' | b'E')) {
-        i += 1;
-        let eneg = match s.get(i) {
-            Some(b'-') => {
-                i += 1;
-                true
-            }
-            Some(b'+') => {
-                i += 1;
-                false
-            }
-            _ => false,
-        };
-        let mut e: i32 = 0;
-        let mut edigits = 0;
-        while let Some(&c) = s.get(i) {
-            if !c.is_ascii_digit() {
-                break;
-            }
-            edigits += 1;
-            if edigits > 4 {
-                return None;
-            }
-            e = e * 10 + i32::from(c - b'0');
-            i += 1;
-        }
-        if edigits == 0 {
-            return None;
-        }
-        exp += if eneg { -e } else { e };
-    }
-    if i != s.len() || m > (1u64 << 53) {
-        return None;
-    }
-    let mf = m as f64;
-    let v = if m == 0 {
-        0.0
-    } else if (0..=22).contains(&exp) {
-        mf * POW10[exp as usize]
-    } else if (-22..0).contains(&exp) {
-        mf / POW10[(-exp) as usize]
-    } else {
-        return None;
-    };
-    Some(if neg { -v } else { v })
+/// Outcome of parsing one line.
+enum Parsed {
+    /// Blank or comment line.
+    Skip,
+    /// A data row.
+    Row(Row),
 }
 
-/// Parses one decimal number; `None` when it is not one.
+/// Parses one decimal number with `str::parse` (correctly rounded); `None` when it is not
+/// one.
 #[inline]
 fn parse_f64(s: &str) -> Option<f64> {
-    parse_fast(s.as_bytes()).or_else(|| s.parse::<f64>().ok())
+    s.parse::<f64>().ok()
+}
+
+/// The encoding of a line that is not UTF-8 but looks like UTF-16/32 (byte-order mark or
+/// NUL bytes), as (description, `iconv` name).
+fn wide_encoding(raw: &[u8]) -> Option<(&'static str, &'static str)> {
+    if raw.starts_with(&[0xff, 0xfe, 0, 0]) {
+        return Some(("UTF-32 little-endian", "UTF-32LE"));
+    }
+    if raw.starts_with(&[0, 0, 0xfe, 0xff]) {
+        return Some(("UTF-32 big-endian", "UTF-32BE"));
+    }
+    if raw.starts_with(&[0xff, 0xfe]) {
+        return Some(("UTF-16 little-endian", "UTF-16LE"));
+    }
+    if raw.starts_with(&[0xfe, 0xff]) {
+        return Some(("UTF-16 big-endian", "UTF-16BE"));
+    }
+    let nul = raw.iter().position(|&b| b == 0)?;
+    // ASCII text in UTF-16 LE has the NULs at odd offsets; a line of a LE file may start
+    // with the NUL left over from the previous line's "\n\0".
+    let odd_nuls = raw.iter().skip(1).step_by(2).filter(|&&b| b == 0).count();
+    let even_nuls = raw.iter().step_by(2).filter(|&&b| b == 0).count();
+    Some(if odd_nuls >= even_nuls || nul == 0 && raw.len() < 3 {
+        ("UTF-16 little-endian", "UTF-16LE")
+    } else {
+        ("UTF-16 big-endian", "UTF-16BE")
+    })
+}
+
+/// The error for a line that is not usable text: UTF-16/32, CR-only line endings, or
+/// otherwise invalid UTF-8 (`None` when the line is fine in these respects).
+fn text_problem(raw: &[u8], line: usize) -> Option<ImuError> {
+    let loc = Loc::Line(line);
+    if let Some((found, iconv)) = wide_encoding(raw) {
+        return Some(ImuError::Encoding {
+            loc,
+            found: found.to_string(),
+            iconv: iconv.to_string(),
+        });
+    }
+    if raw.contains(&b'\r') {
+        return Some(ImuError::CrLineEndings { loc });
+    }
+    std::str::from_utf8(raw)
+        .is_err()
+        .then_some(ImuError::NotUtf8 { loc })
+}
+
+/// Parses one line (without its `\n`; a trailing `\r` is removed) into a row. One pass
+/// over the fields: count them and parse the ones that are read; a wrong field count
+/// takes precedence over a bad value on the same line.
+fn parse_line<'a>(
+    layout: &Layout,
+    raw: &'a [u8],
+    line: usize,
+    time_div: f64,
+) -> Result<Parsed, ImuError> {
+    let raw = raw.strip_suffix(b"\r").unwrap_or(raw);
+    let Ok(text) = std::str::from_utf8(raw) else {
+        return Err(text_problem(raw, line).unwrap_or(ImuError::NotUtf8 {
+            loc: Loc::Line(line),
+        }));
+    };
+    let text = if line == 1 {
+        text.strip_prefix('\u{feff}').unwrap_or(text)
+    } else {
+        text
+    };
+    let trimmed = text.trim_ascii();
+    if trimmed.is_empty() || trimmed.starts_with('#') {
+        return Ok(Parsed::Skip);
+    }
+    let mut vals = [0.0f64; 7];
+    let mut first_bad: Option<(usize, &str)> = None;
+    let mut n = 0usize;
+    let mut field = |col: usize, f: &'a str| {
+        let role = layout.roles.get(col).copied().unwrap_or(NO_ROLE);
+        if role == NO_ROLE || first_bad.is_some() {
+            return;
+        }
+        match parse_f64(f) {
+            Some(v) if v.is_finite() => vals[role as usize] = v,
+            _ => first_bad = Some((col, f)),
+        }
+    };
+    match layout.delim.byte() {
+        Some(d) => {
+            let bytes = trimmed.as_bytes();
+            let mut start = 0;
+            loop {
+                let end = bytes[start..]
+                    .iter()
+                    .position(|&b| b == d)
+                    .map_or(bytes.len(), |k| start + k);
+                // The delimiter is ASCII, so `start` and `end` are character boundaries.
+                field(n, trimmed[start..end].trim_ascii());
+                n += 1;
+                if end == bytes.len() {
+                    break;
+                }
+                start = end + 1;
+            }
+        }
+        None => {
+            for f in trimmed.split_ascii_whitespace() {
+                field(n, f);
+                n += 1;
+            }
+        }
+    }
+    let loc = Loc::Line(line);
+    if n != layout.n_fields {
+        if let Some(e) = text_problem(raw, line) {
+            return Err(e);
+        }
+        return Err(ImuError::ColumnCount {
+            loc,
+            expected: layout.n_fields,
+            found: n,
+        });
+    }
+    if let Some((col, f)) = first_bad {
+        let column = layout.names[col].clone();
+        return Err(match f.parse::<f64>() {
+            Ok(value) => ImuError::NonFinite { loc, column, value },
+            Err(_) => text_problem(raw, line).unwrap_or(ImuError::ParseNumber {
+                loc,
+                column,
+                text: excerpt(f),
+            }),
+        });
+    }
+    let t = if time_div == 1.0 {
+        vals[0]
+    } else {
+        vals[0] / time_div
+    };
+    Ok(Parsed::Row(Row {
+        line,
+        t,
+        g: Vector3::new(vals[1], vals[2], vals[3]),
+        a: Vector3::new(vals[4], vals[5], vals[6]),
+    }))
 }
 
 /// Streaming IMU text reader: an iterator of validated rate-form samples (SI, body axes).
 ///
 /// After the first error the iterator ends. Memory use is bounded (one line buffer and at
-/// most two pending rows) whatever the file length.
+/// most two pending rows) whatever the file length. Complete lines are parsed in place in
+/// the source's buffer; only a line that straddles the end of that buffer is copied.
 pub struct ImuReader<R: BufRead> {
     src: R,
     layout: Layout,
     opts: ReadOptions,
+    /// Divisor from the file's time unit to seconds.
+    time_div: f64,
     buf: Vec<u8>,
     line: usize,
     nominal_dt: Option<f64>,
@@ -662,6 +792,7 @@ impl<R: BufRead> ImuReader<R> {
             src,
             layout,
             nominal_dt: opts.nominal_dt,
+            time_div: opts.time_unit.unwrap_or_default().per_second(),
             opts,
             buf: Vec::with_capacity(256),
             line: 0,
@@ -692,6 +823,9 @@ impl<R: BufRead> ImuReader<R> {
                 self.layout.gyro_factor, self.layout.accel_factor
             ));
         }
+        if self.time_div != 1.0 {
+            notes.push(format!("time divided by {} to seconds", self.time_div));
+        }
         ImuMeta {
             source: source.to_string(),
             form: if self.layout.gyro_form == DataForm::Increment {
@@ -704,32 +838,49 @@ impl<R: BufRead> ImuReader<R> {
         }
     }
 
+    fn io_error(&self, e: &std::io::Error) -> ImuError {
+        ImuError::Io {
+            loc: Loc::Line(self.line + 1),
+            message: excerpt(&e.to_string()),
+        }
+    }
+
+    /// Reads the next line into `buf` (without the line end), bounded by [`MAX_LINE`].
     fn next_line(&mut self) -> Result<Line, ImuError> {
         self.buf.clear();
         let n = (&mut self.src)
             .take(MAX_LINE as u64 + 1)
             .read_until(b'\n', &mut self.buf)
-            .map_err(|e| ImuError::Io {
-                loc: Loc::Line(self.line + 1),
-                message: excerpt(&e.to_string()),
-            })?;
+            .map_err(|e| self.io_error(&e))?;
         if n == 0 {
             return Ok(Line::Eof);
         }
         self.line += 1;
         if self.buf.len() > MAX_LINE && self.buf.last() != Some(&b'\n') {
+            if let Some(e @ (ImuError::Encoding { .. } | ImuError::CrLineEndings { .. })) =
+                text_problem(&self.buf, self.line)
+            {
+                return Err(e);
+            }
             return Err(ImuError::LineTooLong {
                 loc: Loc::Line(self.line),
                 max: MAX_LINE,
             });
         }
-        while matches!(self.buf.last(), Some(b'\n' | b'\r')) {
+        if self.buf.last() == Some(&b'\n') {
+            self.buf.pop();
+        }
+        if self.buf.last() == Some(&b'\r') {
             self.buf.pop();
         }
         Ok(Line::Text)
     }
 
+    /// The line in `buf` as text (a UTF-8 byte-order mark removed).
     fn text(&self) -> Result<&str, ImuError> {
+        if let Some(e) = text_problem(&self.buf, self.line) {
+            return Err(e);
+        }
         let s = std::str::from_utf8(&self.buf).map_err(|_| ImuError::NotUtf8 {
             loc: Loc::Line(self.line),
         })?;
@@ -739,68 +890,34 @@ impl<R: BufRead> ImuReader<R> {
     /// Reads the next data row (skipping blank and comment lines); `None` at end of input.
     fn read_row(&mut self) -> Result<Option<Row>, ImuError> {
         loop {
+            // Fast path: a complete line in the source's buffer is parsed where it is.
+            let avail = match self.src.fill_buf() {
+                Ok(a) => a,
+                Err(e) => return Err(self.io_error(&e)),
+            };
+            if avail.is_empty() {
+                return Ok(None);
+            }
+            if let Some(k) = avail.iter().position(|&b| b == b'\n') {
+                if k <= MAX_LINE {
+                    let line = self.line + 1;
+                    let parsed = parse_line(&self.layout, &avail[..k], line, self.time_div);
+                    self.src.consume(k + 1);
+                    self.line = line;
+                    match parsed? {
+                        Parsed::Skip => continue,
+                        Parsed::Row(r) => return Ok(Some(r)),
+                    }
+                }
+            }
+            // Slow path: copy the line (it crosses the buffer's end, or is too long).
             if let Line::Eof = self.next_line()? {
                 return Ok(None);
             }
-            let line = self.line;
-            let layout = &self.layout;
-            let text = {
-                let s = std::str::from_utf8(&self.buf).map_err(|_| ImuError::NotUtf8 {
-                    loc: Loc::Line(line),
-                })?;
-                if line == 1 {
-                    s.strip_prefix('\u{feff}').unwrap_or(s)
-                } else {
-                    s
-                }
-            };
-            let trimmed = text.trim();
-            if trimmed.is_empty() || trimmed.starts_with('#') {
-                continue;
+            match parse_line(&self.layout, &self.buf, self.line, self.time_div)? {
+                Parsed::Skip => continue,
+                Parsed::Row(r) => return Ok(Some(r)),
             }
-            // One pass: count the fields and parse the ones that are read; a wrong field
-            // count takes precedence over a bad value on the same line.
-            let mut vals = [0.0f64; 7];
-            let mut first_bad: Option<ImuError> = None;
-            let mut n = 0usize;
-            for (col, f) in fields_iter(trimmed, layout.delim).enumerate() {
-                n = col + 1;
-                let role = layout.roles.get(col).copied().unwrap_or(NO_ROLE);
-                if role == NO_ROLE || first_bad.is_some() {
-                    continue;
-                }
-                match parse_f64(f) {
-                    Some(v) if v.is_finite() => vals[role as usize] = v,
-                    Some(v) => {
-                        first_bad = Some(ImuError::NonFinite {
-                            loc: Loc::Line(line),
-                            column: layout.names[col].clone(),
-                            value: v,
-                        })
-                    }
-                    None => {
-                        first_bad = Some(ImuError::ParseNumber {
-                            loc: Loc::Line(line),
-                            column: layout.names[col].clone(),
-                            text: excerpt(f),
-                        })
-                    }
-                }
-            }
-            if n != layout.n_fields {
-                return Err(ImuError::ColumnCount {
-                    loc: Loc::Line(line),
-                    expected: layout.n_fields,
-                    found: n,
-                });
-            }
-            if let Some(e) = first_bad {
-                return Err(e);
-            }
-            let t = vals[0];
-            let g = Vector3::new(vals[1], vals[2], vals[3]);
-            let a = Vector3::new(vals[4], vals[5], vals[6]);
-            return Ok(Some(Row { line, t, g, a }));
         }
     }
 
@@ -808,27 +925,75 @@ impl<R: BufRead> ImuReader<R> {
     fn convert(&self, row: &Row, dt: f64) -> Result<ImuSample, ImuError> {
         let l = &self.layout;
         let mut g = row.g;
-        if l.gyro_factor != 1.0 {
-            g *= l.gyro_factor;
-        }
-        if l.gyro_form == DataForm::Increment {
-            g /= dt;
-        }
         let mut a = row.a;
-        if l.accel_factor != 1.0 {
+        let scaled = l.gyro_factor != 1.0
+            || l.accel_factor != 1.0
+            || l.gyro_form == DataForm::Increment
+            || l.accel_form == DataForm::Increment;
+        if scaled {
+            g *= l.gyro_factor;
+            if l.gyro_form == DataForm::Increment {
+                g /= dt;
+            }
             a *= l.accel_factor;
-        }
-        if l.accel_form == DataForm::Increment {
-            a /= dt;
+            if l.accel_form == DataForm::Increment {
+                a /= dt;
+            }
         }
         let s = ImuSample {
             t: row.t,
             gyro: self.opts.axis_map.apply(&g),
             accel: self.opts.axis_map.apply(&a),
         };
-        // Unit conversion can overflow a huge but finite value.
-        crate::validate::check_finite(Loc::Line(row.line), &s)?;
+        // Unit conversion can overflow a huge but finite value (parsed values are finite).
+        if scaled {
+            crate::validate::check_finite(Loc::Line(row.line), &s)?;
+        }
         Ok(s)
+    }
+
+    /// The next row without consuming it (`None` at the end or on a bad line).
+    fn peek_row(&mut self) -> Option<(Loc, f64)> {
+        if self.pending.is_empty() && !self.eof {
+            match self.read_row() {
+                Ok(Some(r)) => self.pending.push_back(r),
+                _ => return None,
+            }
+        }
+        self.pending.front().map(|r| (Loc::Line(r.line), r.t))
+    }
+
+    /// The first interval `dt` (in the file's time unit) when the time column is plainly
+    /// not in seconds: longer than 1 s, i.e. a rate below 1 Hz, unless the time unit or
+    /// the nominal interval is given explicitly.
+    fn check_time_unit(&self, line: usize, dt_s: f64) -> Result<(), ImuError> {
+        if self.opts.time_unit.is_some() || self.opts.nominal_dt.is_some() || dt_s <= 1.0 {
+            return Ok(());
+        }
+        let dt = dt_s * self.time_div;
+        // The unit that makes the interval 0.1 ms .. 1 s (1 Hz .. 10 kHz).
+        let guess = [
+            (1e3, "milliseconds", "ms"),
+            (1e6, "microseconds", "us"),
+            (1e9, "nanoseconds", "ns"),
+        ]
+        .into_iter()
+        .find(|(f, _, _)| (1e-4..1.0).contains(&(dt / f)));
+        match guess {
+            Some((factor, unit, short)) => Err(ImuError::TimeUnit {
+                loc: Loc::Line(line),
+                dt,
+                unit: unit.to_string(),
+                short: short.to_string(),
+                factor,
+            }),
+            None => Err(ImuError::RateInconsistent {
+                loc: Loc::Line(line),
+                dt: dt_s,
+                nominal: dt_s,
+                expected: "an IMU sample interval of at most 1 s (time in seconds; give ReadOptions::nominal_dt to read slower data)".to_string(),
+            }),
+        }
     }
 
     fn step(&mut self) -> Result<Option<ImuSample>, ImuError> {
@@ -838,13 +1003,22 @@ impl<R: BufRead> ImuReader<R> {
                 Some(row) => {
                     if let Some(last) = self.pending.back().map(|r| r.t).or(self.prev_t) {
                         if self.nominal_dt.is_none() {
-                            if row.t.partial_cmp(&last) != Some(std::cmp::Ordering::Greater) {
-                                return Err(ImuError::TimeNotIncreasing {
-                                    loc: Loc::Line(row.line),
+                            let loc = Loc::Line(row.line);
+                            if row.t < last {
+                                return Err(ImuError::OutOfOrder {
+                                    loc,
                                     t_prev: last,
                                     t: row.t,
                                 });
                             }
+                            if row.t.partial_cmp(&last) != Some(std::cmp::Ordering::Greater) {
+                                return Err(ImuError::TimeNotIncreasing {
+                                    loc,
+                                    t_prev: last,
+                                    t: row.t,
+                                });
+                            }
+                            self.check_time_unit(row.line, row.t - last)?;
                             self.nominal_dt = Some(row.t - last);
                         }
                     }
@@ -888,10 +1062,11 @@ impl<R: BufRead> ImuReader<R> {
                         expected: "a first interval near the declared nominal interval (is the sample rate right?)".to_string(),
                     });
                 }
-                self.opts
-                    .timing
-                    .check_interval(Loc::Line(row.line), tp, row.t, nominal)?;
-                row.t - tp
+                if let Err(e) = r.check_interval(Loc::Line(row.line), tp, row.t, nominal) {
+                    let next = self.peek_row();
+                    return Err(crate::validate::swapped_after_gap(e, row.t, next));
+                }
+                first
             }
             None => nominal,
         };
@@ -1066,72 +1241,4 @@ pub fn write_kf_gins<W: Write>(mut w: W, log: &ImuLog) -> Result<(), ImuError> {
 }
 
 #[cfg(test)]
-mod tests {
-    use super::*;
-    use proptest::prelude::*;
-
-    proptest! {
-        #![proptest_config(ProptestConfig::with_cases(2000))]
-
-        #[test]
-        fn fast_parse_matches_std_on_floats(x in any::<f64>()) {
-            for text in [format!("{x}"), format!("{x:e}"), format!("{x:.10e}"), format!("{x:.6}")] {
-                let want = text.parse::<f64>().ok().map(f64::to_bits);
-                prop_assert_eq!(parse_f64(&text).map(f64::to_bits), want, "{}", text);
-            }
-        }
-
-        #[test]
-        fn fast_parse_matches_std_on_decimal_text(
-            text in "[+-]?[0-9]{0,20}(\\.[0-9]{0,20})?([eE][+-]?[0-9]{0,4})?"
-        ) {
-            let want = text.parse::<f64>().ok().map(f64::to_bits);
-            prop_assert_eq!(parse_f64(&text).map(f64::to_bits), want, "{}", text);
-        }
-    }
-
-    #[test]
-    fn fast_path_agrees_with_std_bit_for_bit() {
-        let cases = [
-            "0",
-            "-0",
-            "+0.0",
-            "1",
-            "-1.5",
-            "9.80665",
-            "-9.9601240725e+00",
-            "8.7266462600e-04",
-            "0.000123",
-            "123456789012345678",
-            "1e22",
-            "1e23",
-            "1e-22",
-            "1e-23",
-            "4.9e-324",
-            "9007199254740993",
-            "0.1",
-            "3.141592653589793",
-            "1.",
-            ".5",
-            "-.5e1",
-            "2.5E-3",
-            "00012.3400",
-            "1234567890123456789",
-            "12345678901234567890",
-        ];
-        for c in cases {
-            let want: f64 = c.parse().unwrap();
-            let got = parse_f64(c).unwrap();
-            assert_eq!(got.to_bits(), want.to_bits(), "{c}");
-        }
-        for bad in [
-            "", ".", "-", "e5", "1e", "1e+", "1.2.3", "1,5", "0x10", "1e5.5", "--1",
-        ] {
-            assert_eq!(
-                parse_f64(bad).is_some(),
-                bad.parse::<f64>().is_ok(),
-                "{bad}"
-            );
-        }
-    }
-}
+mod tests;

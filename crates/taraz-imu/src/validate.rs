@@ -1,7 +1,7 @@
 //! Validation rules: timing, finiteness, rate consistency and at-rest plausibility.
 
 use crate::error::{ImuError, Loc};
-use crate::sample::{ImuLog, ImuSample};
+use crate::sample::{DataForm, ImuLog, ImuSample};
 use crate::spec::units::G0;
 
 /// Timing rules applied while reading and by [`validate_log`].
@@ -39,7 +39,10 @@ impl TimingRules {
         t: f64,
         nominal: f64,
     ) -> Result<(), ImuError> {
-        // NaN fails the check.
+        if t < t_prev {
+            return Err(ImuError::OutOfOrder { loc, t_prev, t });
+        }
+        // Equal, or NaN.
         if t.partial_cmp(&t_prev) != Some(std::cmp::Ordering::Greater) {
             return Err(ImuError::TimeNotIncreasing { loc, t_prev, t });
         }
@@ -67,6 +70,20 @@ impl TimingRules {
             });
         }
         Ok(())
+    }
+}
+
+/// A gap followed by a step back in time is two rows swapped, not a gap: turns `e` (from
+/// the interval ending at time `t`) into [`ImuError::OutOfOrder`] at the next row when its
+/// time `next` is earlier than `t`.
+pub(crate) fn swapped_after_gap(e: ImuError, t: f64, next: Option<(Loc, f64)>) -> ImuError {
+    match (&e, next) {
+        (ImuError::Gap { .. }, Some((loc, t_next))) if t_next < t => ImuError::OutOfOrder {
+            loc,
+            t_prev: t,
+            t: t_next,
+        },
+        _ => e,
     }
 }
 
@@ -105,7 +122,15 @@ pub fn validate_log(log: &ImuLog, rules: &TimingRules) -> Result<(), ImuError> {
     for (i, s) in log.samples.iter().enumerate() {
         check_finite(Loc::Sample(i), s)?;
         if let Some(tp) = prev {
-            rules.check_interval(Loc::Sample(i), tp, s.t, log.dt)?;
+            rules
+                .check_interval(Loc::Sample(i), tp, s.t, log.dt)
+                .map_err(|e| {
+                    swapped_after_gap(
+                        e,
+                        s.t,
+                        log.samples.get(i + 1).map(|n| (Loc::Sample(i + 1), n.t)),
+                    )
+                })?;
         }
         prev = Some(s.t);
     }
@@ -151,18 +176,33 @@ impl Default for StaticChecks {
     }
 }
 
-fn gravity_hint(mean_f: f64, g: f64, dt: f64) -> String {
+fn gravity_hint(mean_f: f64, g: f64, dt: f64, form: DataForm) -> String {
     let near = |x: f64, target: f64, rel: f64| (x - target).abs() <= rel * target;
-    if near(mean_f, 1.0, 0.1) {
-        "the accelerometer is probably in g: read it with accel unit 'g'".to_string()
+    let rate_hz = crate::error::Sig(1.0 / dt);
+    // Increment columns read as rates give |f| = g / dt; rate columns read as increments
+    // give g dt. Checked first when the form read makes them possible, because at 100 Hz
+    // g / dt = 981 is also near 1000 (mg).
+    let rates_in_increment_columns = format!(
+        "the increment columns hold rates (|mean f| is g / dt at {rate_hz} Hz): name them as rate columns (gx,gy,gz,ax,ay,az) in the header or with --columns"
+    );
+    let increments_in_rate_columns = format!(
+        "the rate columns hold increments (|mean f| is g dt at {rate_hz} Hz): read them as increments (--increments, ReadOptions::form)"
+    );
+    if form == DataForm::Increment && near(mean_f, g / dt, 0.1) {
+        rates_in_increment_columns
+    } else if form == DataForm::Rate && near(mean_f, g * dt, 0.1) {
+        increments_in_rate_columns
+    } else if near(mean_f, 1.0, 0.1) {
+        "the accelerometer is probably in g: read it with accel unit 'g' (--accel-units g)"
+            .to_string()
     } else if near(mean_f, 1000.0, 0.1) {
-        "the accelerometer is probably in mg: convert to m/s^2".to_string()
+        "the accelerometer is probably in mg: convert it to m/s^2 (multiply by 0.00980665) or g (divide by 1000)".to_string()
     } else if near(mean_f, g * G0, 0.1) {
-        "the accelerometer is probably in m/s^2 but was read as g".to_string()
+        "the accelerometer is probably in m/s^2 but was read as g: read it with accel unit 'm/s2' (--accel-units m/s2)".to_string()
     } else if near(mean_f, g * dt, 0.3) {
-        "the data look like velocity increments read as rates: read in increment form".to_string()
+        increments_in_rate_columns
     } else if near(mean_f, g / dt, 0.3) {
-        "the data look like rates read as increments: read in rate form".to_string()
+        rates_in_increment_columns
     } else if mean_f < 0.1 * g {
         "the accelerometer output is near zero: wrong columns, or increments at a high rate read as rates".to_string()
     } else {
@@ -183,25 +223,31 @@ pub fn check_static(log: &ImuLog, checks: &StaticChecks) -> Result<(), ImuError>
         });
     };
     let mean_f = f.norm();
-    let loc = Loc::Sample(n - 1);
+    let loc = Loc::Span {
+        first: 0,
+        last: n - 1,
+    };
+    let t_span = [log.samples[0].t, log.samples[n - 1].t];
     let rel = ((mean_f - checks.gravity) / checks.gravity).abs();
     if rel.is_nan() || rel > checks.gravity_tolerance {
         return Err(ImuError::GravityMismatch {
             loc,
+            t_span,
             mean_f,
             expected: checks.gravity,
-            hint: gravity_hint(mean_f, checks.gravity, log.dt),
+            hint: gravity_hint(mean_f, checks.gravity, log.dt, log.meta.form),
         });
     }
     let mean_w = w.norm();
     if mean_w.is_nan() || mean_w > checks.max_gyro {
         let hint = if mean_w > 5.0 {
-            "the gyro is probably in deg/h or deg/s but was read as rad/s: set the gyro unit"
+            "the gyro is probably in deg/h or deg/s but was read as rad/s: set the gyro unit (--gyro-units deg/s or deg/h)"
         } else {
-            "the gyro is probably in deg/s but was read as rad/s, or the IMU is rotating"
+            "the gyro is probably in deg/s but was read as rad/s (--gyro-units deg/s), or the IMU is rotating"
         };
         return Err(ImuError::GyroTooLarge {
             loc,
+            t_span,
             magnitude: mean_w,
             limit: checks.max_gyro,
             hint: hint.to_string(),

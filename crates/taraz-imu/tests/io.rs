@@ -317,7 +317,10 @@ fn typed_errors_name_the_line() {
         &format!("{h}{}{}{}", ok_row(0.0), ok_row(0.01), ok_row(0.005)),
         &d,
     );
-    assert!(matches!(e, ImuError::TimeNotIncreasing { .. }), "{e}");
+    assert!(
+        matches!(e, ImuError::OutOfOrder { .. }) && line_of(&e) == Some(4),
+        "{e}"
+    );
     let gap = format!(
         "{h}{}{}{}{}",
         ok_row(0.0),
