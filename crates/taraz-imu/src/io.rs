@@ -656,10 +656,7 @@ fn parse_line<'a>(
             let bytes = trimmed.as_bytes();
             let mut start = 0;
             loop {
-                let end = bytes[start..]
-                    .iter()
-                    .position(|&b| b == d)
-                    .map_or(bytes.len(), |k| start + k);
+                let end = memchr::memchr(d, &bytes[start..]).map_or(bytes.len(), |k| start + k);
                 // The delimiter is ASCII, so `start` and `end` are character boundaries.
                 field(n, trimmed[start..end].trim_ascii());
                 n += 1;
@@ -898,7 +895,7 @@ impl<R: BufRead> ImuReader<R> {
             if avail.is_empty() {
                 return Ok(None);
             }
-            if let Some(k) = avail.iter().position(|&b| b == b'\n') {
+            if let Some(k) = memchr::memchr(b'\n', avail) {
                 if k <= MAX_LINE {
                     let line = self.line + 1;
                     let parsed = parse_line(&self.layout, &avail[..k], line, self.time_div);
