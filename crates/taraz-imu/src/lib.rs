@@ -11,7 +11,8 @@
 //! - [`io`]: CSV and KF-GINS text readers (streaming) and writers, units, axis maps;
 //! - [`validate`]: timing and at-rest plausibility checks;
 //! - [`detect`]: static (quiet-interval) detector;
-//! - [`allan`]: overlapping Allan deviation and noise-parameter extraction.
+//! - [`allan`]: overlapping Allan deviation and noise-parameter extraction;
+//! - [`streaming`]: one-pass block statistics of a sample stream (bounded memory).
 
 pub mod allan;
 pub mod axes;
@@ -22,6 +23,7 @@ pub mod sample;
 #[cfg(feature = "sim")]
 pub mod sim;
 pub mod spec;
+pub mod streaming;
 pub mod validate;
 
 pub use axes::AxisMap;

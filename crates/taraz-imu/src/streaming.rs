@@ -1,0 +1,315 @@
+//! One-pass summary of a sample stream, for a two-pass `align` over a file: the first pass
+//! keeps per-block statistics (what the static detector's windows and the at-rest checks
+//! need), the second pushes the chosen span into the aligners.
+//!
+//! Memory is one [`BlockStats`] (≈ 140 bytes) per block of `block_len` samples, whatever
+//! the block length: with the detector's hop (0.5 s) a 12 h, 200 Hz log keeps 86,400
+//! blocks ≈ 12 MB instead of 8.64 M samples (≈ 480 MB as `ImuSample`s). Blocks are merged
+//! exactly into windows (Chan et al. pairwise update of mean and sum of squares), so the
+//! window statistics equal the two-pass values to rounding (tested).
+
+use nalgebra::Vector3;
+
+use crate::error::ImuError;
+use crate::sample::ImuSample;
+
+/// Statistics of consecutive samples (a block, or a merge of adjacent blocks).
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct BlockStats {
+    /// Index of the first sample.
+    pub first: usize,
+    /// Number of samples.
+    pub n: usize,
+    /// Time of the first and last sample (s).
+    pub t: [f64; 2],
+    /// Mean angular rate (rad/s) and specific force (m/s²).
+    pub mean_gyro: Vector3<f64>,
+    /// Mean specific force (m/s²).
+    pub mean_accel: Vector3<f64>,
+    /// Σ |ω_k − mean|² (rad²/s²).
+    pub m2_gyro: f64,
+    /// Σ |f_k − mean|² (m²/s⁴).
+    pub m2_accel: f64,
+    /// Σ |ω_{k+1} − ω_k|² over the pairs inside (rad²/s²).
+    pub diff2_gyro: f64,
+    /// Σ |f_{k+1} − f_k|² over the pairs inside (m²/s⁴).
+    pub diff2_accel: f64,
+    /// First and last sample's rates (for the differences across a merge).
+    pub ends_gyro: [Vector3<f64>; 2],
+    /// First and last sample's specific forces.
+    pub ends_accel: [Vector3<f64>; 2],
+}
+
+impl BlockStats {
+    fn start(index: usize, s: &ImuSample) -> Self {
+        BlockStats {
+            first: index,
+            n: 1,
+            t: [s.t, s.t],
+            mean_gyro: s.gyro,
+            mean_accel: s.accel,
+            m2_gyro: 0.0,
+            m2_accel: 0.0,
+            diff2_gyro: 0.0,
+            diff2_accel: 0.0,
+            ends_gyro: [s.gyro; 2],
+            ends_accel: [s.accel; 2],
+        }
+    }
+
+    /// Welford update with one more sample.
+    fn push(&mut self, s: &ImuSample) {
+        self.n += 1;
+        let k = self.n as f64;
+        let dg = s.gyro - self.mean_gyro;
+        self.mean_gyro += dg / k;
+        self.m2_gyro += dg.dot(&(s.gyro - self.mean_gyro));
+        let da = s.accel - self.mean_accel;
+        self.mean_accel += da / k;
+        self.m2_accel += da.dot(&(s.accel - self.mean_accel));
+        self.diff2_gyro += (s.gyro - self.ends_gyro[1]).norm_squared();
+        self.diff2_accel += (s.accel - self.ends_accel[1]).norm_squared();
+        self.ends_gyro[1] = s.gyro;
+        self.ends_accel[1] = s.accel;
+        self.t[1] = s.t;
+    }
+
+    /// The statistics of `self` followed directly by `next` (adjacent samples).
+    pub fn merge(&self, next: &BlockStats) -> BlockStats {
+        let (na, nb) = (self.n as f64, next.n as f64);
+        let n = na + nb;
+        let dg = next.mean_gyro - self.mean_gyro;
+        let da = next.mean_accel - self.mean_accel;
+        BlockStats {
+            first: self.first,
+            n: self.n + next.n,
+            t: [self.t[0], next.t[1]],
+            mean_gyro: self.mean_gyro + dg * (nb / n),
+            mean_accel: self.mean_accel + da * (nb / n),
+            m2_gyro: self.m2_gyro + next.m2_gyro + dg.norm_squared() * na * nb / n,
+            m2_accel: self.m2_accel + next.m2_accel + da.norm_squared() * na * nb / n,
+            diff2_gyro: self.diff2_gyro
+                + next.diff2_gyro
+                + (next.ends_gyro[0] - self.ends_gyro[1]).norm_squared(),
+            diff2_accel: self.diff2_accel
+                + next.diff2_accel
+                + (next.ends_accel[0] - self.ends_accel[1]).norm_squared(),
+            ends_gyro: [self.ends_gyro[0], next.ends_gyro[1]],
+            ends_accel: [self.ends_accel[0], next.ends_accel[1]],
+        }
+    }
+
+    /// Σ_axes sample variance of the rates, Σ|ω − mean|² / (n − 1) (rad²/s²).
+    pub fn gyro_var(&self) -> f64 {
+        self.m2_gyro / (self.n as f64 - 1.0).max(1.0)
+    }
+
+    /// Σ_axes sample variance of the specific force (m²/s⁴).
+    pub fn accel_var(&self) -> f64 {
+        self.m2_accel / (self.n as f64 - 1.0).max(1.0)
+    }
+
+    /// White-noise variance from first differences, Σ|Δω|² / (2 (n − 1)) (rad²/s²).
+    pub fn gyro_diff_var(&self) -> f64 {
+        self.diff2_gyro / (2.0 * (self.n as f64 - 1.0).max(1.0))
+    }
+
+    /// White-noise variance of the specific force from first differences (m²/s⁴).
+    pub fn accel_diff_var(&self) -> f64 {
+        self.diff2_accel / (2.0 * (self.n as f64 - 1.0).max(1.0))
+    }
+}
+
+/// One-pass summary of a stream: per-block statistics and the whole-stream statistics.
+#[derive(Debug, Clone, PartialEq)]
+pub struct StreamSummary {
+    block_len: usize,
+    blocks: Vec<BlockStats>,
+    total: Option<BlockStats>,
+}
+
+impl StreamSummary {
+    /// A summary with blocks of `block_len` ≥ 1 samples (e.g. the detector's hop).
+    pub fn new(block_len: usize) -> Result<Self, ImuError> {
+        if block_len == 0 {
+            return Err(ImuError::param("block_len", 0.0, "at least 1 sample"));
+        }
+        Ok(StreamSummary {
+            block_len,
+            blocks: Vec::new(),
+            total: None,
+        })
+    }
+
+    /// Summarises every sample of `samples` (stops at the first error and returns it).
+    pub fn from_samples<I>(block_len: usize, samples: I) -> Result<Self, ImuError>
+    where
+        I: IntoIterator<Item = Result<ImuSample, ImuError>>,
+    {
+        let mut s = StreamSummary::new(block_len)?;
+        for x in samples {
+            s.push(&x?);
+        }
+        Ok(s)
+    }
+
+    /// Adds the next sample.
+    pub fn push(&mut self, s: &ImuSample) {
+        let index = self.len();
+        match self.total.as_mut() {
+            Some(t) => t.push(s),
+            None => self.total = Some(BlockStats::start(index, s)),
+        }
+        match self.blocks.last_mut() {
+            Some(b) if b.n < self.block_len => b.push(s),
+            _ => self.blocks.push(BlockStats::start(index, s)),
+        }
+    }
+
+    /// Samples seen.
+    pub fn len(&self) -> usize {
+        self.total.map_or(0, |t| t.n)
+    }
+
+    /// True before the first sample.
+    pub fn is_empty(&self) -> bool {
+        self.total.is_none()
+    }
+
+    /// Block length (samples).
+    pub fn block_len(&self) -> usize {
+        self.block_len
+    }
+
+    /// The blocks, in order (the last one may be short).
+    pub fn blocks(&self) -> &[BlockStats] {
+        &self.blocks
+    }
+
+    /// Statistics of the whole stream (`None` when empty): means for the at-rest checks,
+    /// time span, variances.
+    pub fn total(&self) -> Option<&BlockStats> {
+        self.total.as_ref()
+    }
+
+    /// Statistics of `count` consecutive blocks from block `first` (`None` when out of
+    /// range or `count` is 0): a detector window of `count × block_len` samples.
+    pub fn window(&self, first: usize, count: usize) -> Option<BlockStats> {
+        let bs = self.blocks.get(first..first.checked_add(count)?)?;
+        let (head, rest) = bs.split_first()?;
+        Some(rest.iter().fold(*head, |acc, b| acc.merge(b)))
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    /// A noisy, drifting, partly moving stream (deterministic).
+    fn stream(n: usize) -> Vec<ImuSample> {
+        (0..n)
+            .map(|k| {
+                let x = k as f64;
+                let wobble = if (3000..3400).contains(&k) {
+                    0.3 * (x * 0.05).sin()
+                } else {
+                    0.0
+                };
+                ImuSample::new(
+                    x * 0.005,
+                    Vector3::new(
+                        1e-4 * (x * 1.7).sin() + 7e-5 + wobble,
+                        1e-4 * (x * 2.3).cos(),
+                        -4e-5 + 1e-9 * x,
+                    ),
+                    Vector3::new(
+                        0.01 + 0.003 * (x * 0.9).sin(),
+                        -0.02 + wobble,
+                        -9.79 + 0.002 * (x * 3.1).cos(),
+                    ),
+                )
+            })
+            .collect()
+    }
+
+    /// Two-pass reference statistics of a slice.
+    fn reference(w: &[ImuSample]) -> [f64; 6] {
+        let k = w.len() as f64;
+        let mg = w.iter().map(|x| x.gyro).sum::<Vector3<f64>>() / k;
+        let ma = w.iter().map(|x| x.accel).sum::<Vector3<f64>>() / k;
+        let vg = w.iter().map(|x| (x.gyro - mg).norm_squared()).sum::<f64>() / (k - 1.0);
+        let va = w.iter().map(|x| (x.accel - ma).norm_squared()).sum::<f64>() / (k - 1.0);
+        let dg = w
+            .windows(2)
+            .map(|p| (p[1].gyro - p[0].gyro).norm_squared())
+            .sum::<f64>()
+            / (2.0 * (k - 1.0));
+        let da = w
+            .windows(2)
+            .map(|p| (p[1].accel - p[0].accel).norm_squared())
+            .sum::<f64>()
+            / (2.0 * (k - 1.0));
+        [mg.norm(), ma.norm(), vg, va, dg, da]
+    }
+
+    #[test]
+    fn windows_equal_the_in_memory_two_pass_statistics() {
+        let xs = stream(10_001);
+        let block = 100;
+        let mut s = StreamSummary::new(block).unwrap();
+        for x in &xs {
+            s.push(x);
+        }
+        assert_eq!(s.len(), xs.len());
+        assert_eq!(s.blocks().len(), 101, "100 full blocks and one of 1 sample");
+        // Every detector-like window of 2 blocks (hop 1 block), the whole stream, and a
+        // long window across the moving part.
+        let mut cases: Vec<(usize, usize)> = (0..99).map(|b| (b, 2)).collect();
+        cases.push((0, 101));
+        cases.push((25, 20));
+        for (b, c) in cases {
+            let w = s.window(b, c).unwrap();
+            let first = b * block;
+            let end = (first + c * block).min(xs.len());
+            assert_eq!((w.first, w.n), (first, end - first));
+            assert_eq!(w.t, [xs[first].t, xs[end - 1].t]);
+            let want = reference(&xs[first..end]);
+            let got = [
+                w.mean_gyro.norm(),
+                w.mean_accel.norm(),
+                w.gyro_var(),
+                w.accel_var(),
+                w.gyro_diff_var(),
+                w.accel_diff_var(),
+            ];
+            for (g, r) in got.iter().zip(want) {
+                // Welford / pairwise merging against the two-pass sums: both are backward
+                // stable, so they agree to a few ulps times the number of terms (≤ 1e4).
+                assert!(
+                    (g - r).abs() <= 1e-10 * r.abs().max(1e-300),
+                    "window {b}+{c}: {g} vs {r}"
+                );
+            }
+        }
+        let total = s.total().unwrap();
+        let want = reference(&xs);
+        assert!((total.mean_accel.norm() - want[1]).abs() <= 1e-12 * want[1]);
+        assert!((total.gyro_var() - want[2]).abs() <= 1e-10 * want[2]);
+        assert!(s.window(100, 2).is_none() && s.window(0, 0).is_none());
+        assert!(StreamSummary::new(0).is_err());
+    }
+
+    #[test]
+    fn from_reader_stops_at_the_first_error() {
+        let text =
+            "t,gx,gy,gz,ax,ay,az\n0,0,0,0,0,0,-9.8\n0.01,0,0,0,0,0,-9.8\n0.02,0,0,x,0,0,-9.8\n";
+        let r = crate::io::ImuReader::csv(text.as_bytes(), Default::default()).unwrap();
+        let e = StreamSummary::from_samples(10, r).unwrap_err();
+        assert!(e.to_string().starts_with("line 4:"), "{e}");
+        let ok = "t,gx,gy,gz,ax,ay,az\n0,0,0,0,0,0,-9.8\n0.01,0,0,0,0,0,-9.7\n";
+        let r = crate::io::ImuReader::csv(ok.as_bytes(), Default::default()).unwrap();
+        let s = StreamSummary::from_samples(10, r).unwrap();
+        assert_eq!(s.len(), 2);
+        assert!((s.total().unwrap().mean_accel.z + 9.75).abs() < 1e-12);
+    }
+}
