@@ -66,7 +66,7 @@ fn swapped_rows_say_sort_the_file() {
     lines.swap(101, 102);
     let m = refused((lines.join("\n") + "\n").as_bytes(), &[]);
     assert!(
-        m.contains("line 103: rows out of order: t = 1 s comes after t = 1.01 s"),
+        m.contains("line 103: rows out of order: t = 1 s is not after t = 1.01 s"),
         "{m}"
     );
     assert!(m.contains("sort") && !m.contains("allow"), "{m}");

@@ -108,7 +108,7 @@ pub enum ImuError {
     },
     /// Rows out of time order: the time goes backwards (rows swapped, or files joined in
     /// the wrong order).
-    #[error("{loc}: rows out of order: t = {t} s comes after t = {t_prev} s, expected increasing time; sort the rows by time, e.g. (head -n 1 IN; tail -n +2 IN | sort -t, -k1,1g) > OUT")]
+    #[error("{loc}: rows out of order: t = {t} s is not after t = {t_prev} s, expected increasing time; sort the rows by time, e.g. (head -n 1 IN; tail -n +2 IN | sort -t, -k1,1g) > OUT")]
     OutOfOrder {
         /// Location of the first row whose time is earlier than the row before it.
         loc: Loc,

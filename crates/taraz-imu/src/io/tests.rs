@@ -52,7 +52,7 @@ fn swapped_rows_are_out_of_order_not_a_gap() {
     let m = err(text.as_bytes(), &ReadOptions::default());
     assert!(m.starts_with("line 5: rows out of order"), "{m}");
     assert!(
-        m.contains("t = 0.01 s comes after t = 0.015 s") && m.contains("sort"),
+        m.contains("t = 0.01 s is not after t = 0.015 s") && m.contains("sort"),
         "{m}"
     );
     assert!(!m.contains("gap"), "{m}");
