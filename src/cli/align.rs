@@ -42,7 +42,7 @@ pub struct AlignArgs {
     pub height: f64,
     /// Aligner: coarse (analytic, eq. 17-22), traditional (15-state EKF, eq. 16),
     /// proposed (bias means + 6-state EKF, eq. 23-25) or all.
-    #[arg(long, default_value = "proposed", value_parser = ["coarse", "traditional", "proposed", "inertial-coarse", "inertial", "two-position", "all", "auto"])]
+    #[arg(long, default_value = "proposed", value_parser = ["coarse", "traditional", "proposed", "inertial-coarse", "inertial", "two-position", "multi-position", "all", "auto"])]
     pub method: String,
     /// Known attitude ROLL,PITCH,YAW in degrees (calibration mode: every bias observable).
     #[arg(long, value_name = "ROLL,PITCH,YAW", allow_hyphen_values = true)]

@@ -305,6 +305,22 @@ fn method_json(r: &MethodReport, truth: Option<&Truth>) -> Value {
             .map(|w| json!({ "code": w.code, "message": w.message }))
             .collect(),
     );
+    if !r.positions.is_empty() {
+        // two-/multi-position methods: the attitude of each static position
+        out["positions"] = r
+            .positions
+            .iter()
+            .map(|p| {
+                let e = deg3(&p.attitude.euler());
+                let s = deg3(&euler_sigma(&p.attitude.attitude, &p.attitude.cov));
+                json!({
+                    "span_s": [p.span.0, p.span.1],
+                    "attitude_deg": { "roll": e[0], "pitch": e[1], "heading": e[2] },
+                    "attitude_sigma_deg": { "roll": s[0], "pitch": s[1], "heading": s[2] },
+                })
+            })
+            .collect();
+    }
     if let Some(t) = truth {
         let e = errors_against(r, t);
         out["error_against_truth"] = json!({

@@ -7,6 +7,7 @@ use crate::coarse::CoarseAligner;
 use crate::config::AlignConfig;
 use crate::error::AlignError;
 use crate::inertial::{InertialAligner, InertialSolver};
+use crate::multi_position::MultiPositionAligner;
 use crate::proposed::ProposedAligner;
 use crate::result::AlignResult;
 use crate::traditional::TraditionalAligner;
@@ -72,24 +73,28 @@ pub enum Method {
     /// vertical, solved from the positions' means (the east gyro and horizontal
     /// accelerometer biases become observable). Takes the whole log, turns included.
     TwoPosition,
+    /// Multi-position alignment: every static position of the log chained through the
+    /// turns by the gyros (the two-position method uses only the first and the last).
+    MultiPosition,
 }
 
 impl Method {
     /// Every method, in output order.
-    pub const ALL: [Method; 6] = [
+    pub const ALL: [Method; 7] = [
         Method::Coarse,
         Method::Traditional,
         Method::Proposed,
         Method::InertialCoarse,
         Method::Inertial,
         Method::TwoPosition,
+        Method::MultiPosition,
     ];
 
     /// The static methods (the paper's set-up: the body at rest).
     pub const STATIC: [Method; 3] = [Method::Coarse, Method::Traditional, Method::Proposed];
 
     /// Short name used in outputs: `coarse`, `traditional`, `proposed`, `inertial-coarse`,
-    /// `inertial` or `two-position`.
+    /// `inertial`, `two-position` or `multi-position`.
     pub fn name(&self) -> &'static str {
         match self {
             Method::Coarse => "coarse",
@@ -98,6 +103,7 @@ impl Method {
             Method::InertialCoarse => "inertial-coarse",
             Method::Inertial => "inertial",
             Method::TwoPosition => "two-position",
+            Method::MultiPosition => "multi-position",
         }
     }
 
@@ -112,7 +118,7 @@ impl Method {
     pub fn moving_base(&self) -> bool {
         matches!(
             self,
-            Method::InertialCoarse | Method::Inertial | Method::TwoPosition
+            Method::InertialCoarse | Method::Inertial | Method::TwoPosition | Method::MultiPosition
         )
     }
 
@@ -121,7 +127,10 @@ impl Method {
     pub fn start_method(&self) -> Option<Method> {
         match self {
             // the two-position method finds its positions and its start itself
-            Method::Coarse | Method::InertialCoarse | Method::TwoPosition => None,
+            Method::Coarse
+            | Method::InertialCoarse
+            | Method::TwoPosition
+            | Method::MultiPosition => None,
             Method::Traditional | Method::Proposed => Some(Method::Coarse),
             Method::Inertial => Some(Method::InertialCoarse),
         }
@@ -153,6 +162,7 @@ impl Method {
             }
             Method::Inertial => Box::new(TraditionalAligner::moving_base(cfg, start)?),
             Method::TwoPosition => Box::new(TwoPositionAligner::new(cfg)?),
+            Method::MultiPosition => Box::new(MultiPositionAligner::new(cfg)?),
         })
     }
 }

@@ -328,6 +328,7 @@ pub(crate) fn analytic_result(
         // posterior = prior: every component flagged unobservable
         observability: observability_flags(&bias_cov, &prior, 0.0),
         history: None,
+        positions: Vec::new(),
         diagnostics: Diagnostics {
             updates: 0,
             nis_mean: 0.0,

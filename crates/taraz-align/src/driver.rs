@@ -315,6 +315,7 @@ where
             bias_cov,
             observability: observability_flags(&bias_cov, &self.prior_sigma, self.ratio),
             history: self.history.clone(),
+            positions: Vec::new(),
             diagnostics: Diagnostics {
                 updates: self.updates,
                 nis_mean: self.nis_sum / self.updates as f64,

@@ -38,6 +38,7 @@ pub mod config;
 pub mod driver;
 pub mod error;
 pub mod inertial;
+pub mod multi_position;
 pub mod policy;
 pub mod proposed;
 pub mod report;
@@ -52,6 +53,7 @@ pub use config::{AlignConfig, BiasCovModel, Mode, MotionPolicy, Priors};
 pub use driver::{FineAligner, FineModel};
 pub use error::AlignError;
 pub use inertial::{InertialAligner, InertialSolver};
+pub use multi_position::{MultiPositionAligner, PositionAttitude, PositionSolution};
 pub use proposed::ProposedAligner;
 pub use result::{
     AlignResult, AlignWarning, AttitudeEstimate, Consistency, Diagnostics, HistoryRow,
@@ -186,6 +188,8 @@ where
 /// Align a recorded log: run `taraz_imu`'s static detector first (thresholds from the
 /// data); moving input is refused with [`AlignError::Moving`] (naming the first disturbed
 /// interval) or, with [`MotionPolicy::TrimToQuiet`], trimmed to the longest quiet span.
+/// The moving-base methods ([`Method::moving_base`]) take the whole log whatever the
+/// detector sees (`input_static` records its verdict).
 pub fn align_log(
     log: &ImuLog,
     cfg: &AlignConfig,
@@ -196,6 +200,7 @@ pub fn align_log(
         .map_err(|e| AlignError::Imu(e.to_string()))?;
     let (slice, is_static) = match (report.disturbed.first(), cfg.motion) {
         (None, _) => (&log.samples[..], true),
+        (Some(_), _) if method.moving_base() => (&log.samples[..], false),
         (Some(m), MotionPolicy::Refuse) => {
             return Err(AlignError::Moving {
                 start: m.start,

@@ -261,17 +261,37 @@ pub fn config_for_log(
 /// read gravity, so the bias norm is at least `| |f̄| − g |`. A prior σ below these lower
 /// bounds claims a sensor better than the log proves (on the ADIS16405 fixture the default
 /// 10 °/h against a ≈ 1470 °/h bias made the traditional aligner's NIS 166 on 6 dof).
+///
+/// The bounds hold at rest only: on a log with motion (turns between positions) they are
+/// taken over each quiet span of the static detector (the largest), the whole log when it
+/// has none (sway: the oscillation averages out).
 pub fn raise_priors_to_data(cfg: &mut AlignConfig, log: &ImuLog) {
-    let (Some(w), Some(f)) = (log.mean_gyro(), log.mean_accel()) else {
-        return;
-    };
     let omega = cfg.earth.omega_ie;
     let g = cfg.earth.gravity(cfg.position.lat, cfg.position.height);
-    let gyro_floor = w
-        .iter()
-        .map(|x| (x.abs() - omega).max(0.0))
-        .fold(0.0, f64::max);
-    let accel_floor = (f.norm() - g).abs();
+    let floors = |s: &[taraz_imu::ImuSample]| {
+        let k = s.len().max(1) as f64;
+        let w = s.iter().fold(nalgebra::Vector3::zeros(), |a, x| a + x.gyro) / k;
+        let f = s
+            .iter()
+            .fold(nalgebra::Vector3::zeros(), |a, x| a + x.accel)
+            / k;
+        let gyro = w
+            .iter()
+            .map(|x| (x.abs() - omega).max(0.0))
+            .fold(0.0, f64::max);
+        (gyro, (f.norm() - g).abs())
+    };
+    let spans: Vec<(f64, f64)> = match detect_static(log, &DetectorOptions::default()) {
+        Ok(r) if !r.disturbed.is_empty() && !r.quiet.is_empty() => r
+            .quiet
+            .iter()
+            .map(|q| floors(&log.samples[q.first..q.end]))
+            .collect(),
+        _ if log.samples.is_empty() => return,
+        _ => vec![floors(&log.samples)],
+    };
+    let gyro_floor = spans.iter().map(|s| s.0).fold(0.0, f64::max);
+    let accel_floor = spans.iter().map(|s| s.1).fold(0.0, f64::max);
     if gyro_floor.is_finite() && gyro_floor > cfg.priors.gyro_bias {
         cfg.priors.gyro_bias = gyro_floor;
     }

@@ -366,6 +366,8 @@ pub struct MethodReport {
     pub history: Option<Vec<HistoryRow>>,
     /// Misfit warnings of the consistency monitor ([`AlignResult::warnings`]).
     pub warnings: Vec<AlignWarning>,
+    /// The attitude of each static position (two-/multi-position methods).
+    pub positions: Vec<crate::multi_position::PositionAttitude>,
 }
 
 impl MethodReport {
@@ -414,6 +416,7 @@ impl MethodReport {
             diagnostics: filtered.then_some(r.diagnostics),
             history: r.history.clone(),
             warnings,
+            positions: r.positions.clone(),
         };
         if misfit {
             // a filter far outside its NIS band calls nothing observable

@@ -175,6 +175,8 @@ pub struct AlignResult {
     pub observability: [Observability; 6],
     /// Time histories when requested.
     pub history: Option<Vec<HistoryRow>>,
+    /// The attitude of each static position (two-/multi-position methods; else empty).
+    pub positions: Vec<crate::multi_position::PositionAttitude>,
     /// Diagnostics.
     pub diagnostics: Diagnostics,
 }
