@@ -16,7 +16,12 @@ fn aligners(c: &mut Criterion) {
     let mut g = c.benchmark_group("align_600s_100Hz");
     g.throughput(Throughput::Elements(log.len() as u64));
     g.sample_size(20);
-    for m in [Method::Traditional, Method::Proposed] {
+    for m in [
+        Method::Traditional,
+        Method::Proposed,
+        Method::InertialCoarse,
+        Method::Inertial,
+    ] {
         g.bench_function(m.name(), |b| {
             b.iter(|| {
                 let mut a = m.build(&cfg, &c0).expect("aligner");

@@ -63,6 +63,10 @@ pub enum InertialSolver {
 
 /// Polynomial degree of the curve fit.
 const FIT_DEGREE: usize = 4;
+/// Polynomial degree of the latitude fit: three terms carry g, ω × g and ω × (ω × g); the
+/// t⁴ term left out is Ω²|ω × g| T⁴/24, 4·10⁻⁵ of the t² term at 300 s (δL ≈ 0.004° at
+/// 34°), while a fourth basis function would multiply the noise of a₂ several times.
+const LAT_FIT_DEGREE: usize = 3;
 /// Epoch spacing of the stored vector pairs, s.
 const EPOCH_S: f64 = 1.0;
 
@@ -79,6 +83,17 @@ pub struct InertialAligner {
     next_epoch: f64,
     w_ie_n: Vector3<f64>,
     g_n: Vector3<f64>,
+    latitude_free: bool,
+}
+
+/// The latitude estimated from the data ([`InertialAligner::latitude`]).
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct LatitudeEstimate {
+    /// Geodetic latitude (rad, north positive).
+    pub lat: f64,
+    /// Its 1σ (rad): white noise propagated through the curve fit, the gyro-bias prior
+    /// (σ_bg/(Ω sin L)) and the accelerometer-bias prior (σ_ba/g).
+    pub sigma: f64,
 }
 
 impl InertialAligner {
@@ -96,7 +111,124 @@ impl InertialAligner {
             next_epoch: EPOCH_S,
             w_ie_n: cfg.earth.omega_ie_n(cfg.position.lat),
             g_n: cfg.earth.gravity_n(&cfg.position),
+            latitude_free: false,
         })
+    }
+
+    /// The latitude-free variant: [`Self::solution`] and [`Aligner::finish`] use the
+    /// latitude estimated from the data ([`Self::latitude`]) instead of
+    /// `cfg.position.lat` (the height still sets |g|, which the attitude does not use).
+    pub fn latitude_free(mut self) -> Self {
+        self.latitude_free = true;
+        self
+    }
+
+    /// The latitude from the data alone. In the frozen body frame b0 the apparent gravity
+    /// turns about the Earth axis ω (in b0) at the Earth rate, on a cone of half-angle
+    /// 90° − L (from the Earth axis to −g); the integrated specific force is
+    /// `V_b0(t) = −(t I + t²/2 [ω×] + t³/6 [ω×]² + O(t⁴)) g_b0`, so the curve fit's
+    /// coefficients a₁ = −g, a₂ = −ω × g / 2, a₃ = −ω × (ω × g) / 6 give
+    /// Ω cos L = |ω × g| / |g| = 2|a₂|/|a₁| (|L| by acos, Ω the Earth rate) and the
+    /// hemisphere from the sign of Ω sin L = 6 ê·a₃ / (Ω cos L |g|) (ê the unit vector of
+    /// g × (ω × g), the horizontal part of ω). The σ: the white noise of the epochs (VRW
+    /// random walk, and the ARW random walk of the gyro frame turning gravity) propagated
+    /// through the fit, plus the biases: a gyro bias adds to Ω cos L (σ_bg/(Ω sin L)), an
+    /// accelerometer bias tilts gravity (σ_ba/g). Weak near the equator (sin L → 0) and
+    /// the poles (no horizontal Earth rate: the hemisphere and the heading are lost).
+    pub fn latitude(&self) -> Result<LatitudeEstimate, AlignError> {
+        self.checker.require(self.cfg.min_duration)?;
+        if self.epochs.len() < 4 {
+            return Err(AlignError::TooShort {
+                samples: self.checker.index,
+                duration: self.checker.duration(),
+                min_duration: 4.0 * EPOCH_S,
+            });
+        }
+        let (coef, t_end) = self.fit_degree(LAT_FIT_DEGREE)?;
+        let omega = self.cfg.earth.omega_ie;
+        let lat_of = |c: &DMatrix<f64>| -> Option<f64> {
+            let a =
+                |j: usize| Vector3::new(c[(j, 0)], c[(j, 1)], c[(j, 2)]) / t_end.powi(j as i32 + 1);
+            let g = -a(0);
+            let wxg = -a(1) * 2.0;
+            let cos_l = (wxg.norm() / g.norm() / omega).min(1.0);
+            let e = g.cross(&wxg).try_normalize(1e-300)?;
+            // sign of Ω sin L = 6 ê·a₃ / (Ω cos L |g|): the hemisphere
+            Some(cos_l.acos().copysign(e.dot(&a(2))))
+        };
+        let degenerate = || {
+            AlignError::Degenerate(
+                "latitude: the apparent gravity did not turn (polar site or log too short)".into(),
+            )
+        };
+        let lat = lat_of(&coef).ok_or_else(degenerate)?;
+        // white noise: Cov(V_i, V_j) = VRW² min(t_i, t_j) I + ARW² k₂(t_i, t_j) (g² I − g gᵀ),
+        // k₂(s, t) = s² t/2 − s³/6 (s ≤ t), through coef = A⁺ Y
+        let n = self.epochs.len();
+        let a = DMatrix::from_fn(n, LAT_FIT_DEGREE, |k, j| {
+            (self.epochs[k].0 / t_end).powi(j as i32 + 1)
+        });
+        let ata = (a.transpose() * &a).try_inverse().ok_or_else(degenerate)?;
+        let pinv = ata * a.transpose();
+        let k1 = DMatrix::from_fn(n, n, |i, j| self.epochs[i].0.min(self.epochs[j].0));
+        let k2 = DMatrix::from_fn(n, n, |i, j| {
+            let (x, y) = (self.epochs[i].0, self.epochs[j].0);
+            let (lo, hi) = (x.min(y), x.max(y));
+            lo * lo * hi / 2.0 - lo * lo * lo / 6.0
+        });
+        let s1 = &pinv * k1 * pinv.transpose();
+        let s2 = &pinv * k2 * pinv.transpose();
+        let vrw2 = self.cfg.noise.accel_vrw().max().powi(2);
+        let arw2 = self.cfg.noise.gyro_arw().max().powi(2);
+        let g_b = -Vector3::new(coef[(0, 0)], coef[(0, 1)], coef[(0, 2)]) / t_end;
+        let perp = Matrix3::identity() * g_b.norm_squared() - g_b * g_b.transpose();
+        // numerical gradient of L over the 4×3 coefficients (central differences)
+        let h = 1e-7 * g_b.norm() * t_end;
+        let mut grad = DMatrix::<f64>::zeros(LAT_FIT_DEGREE, 3);
+        for j in 0..LAT_FIT_DEGREE {
+            for c in 0..3 {
+                let (mut up, mut dn) = (coef.clone(), coef.clone());
+                up[(j, c)] += h;
+                dn[(j, c)] -= h;
+                let (lu, ld) = (
+                    lat_of(&up).ok_or_else(degenerate)?,
+                    lat_of(&dn).ok_or_else(degenerate)?,
+                );
+                grad[(j, c)] = (lu - ld) / (2.0 * h);
+            }
+        }
+        let mut var = 0.0;
+        for j in 0..LAT_FIT_DEGREE {
+            for k in 0..LAT_FIT_DEGREE {
+                for c in 0..3 {
+                    for d in 0..3 {
+                        let axis = if c == d { vrw2 * s1[(j, k)] } else { 0.0 };
+                        let cov = axis + arw2 * s2[(j, k)] * perp[(c, d)];
+                        var += grad[(j, c)] * cov * grad[(k, d)];
+                    }
+                }
+            }
+        }
+        // a gyro bias adds to Ω cos L along the horizontal Earth rate (δL = −b_N/(Ω sin L));
+        // an accelerometer bias tilts gravity in the meridian (δL = b_N/g)
+        let sin_l = lat.sin().abs().max(1e-6);
+        var += (self.cfg.priors.gyro_bias / (omega * sin_l)).powi(2)
+            + (self.cfg.priors.accel_bias / g_b.norm()).powi(2);
+        Ok(LatitudeEstimate {
+            lat,
+            sigma: var.sqrt(),
+        })
+    }
+
+    /// This aligner with the Earth-rate and gravity vectors of latitude `lat`.
+    fn at_latitude(&self, lat: f64) -> Self {
+        let mut me = self.clone();
+        let mut p = self.cfg.position;
+        p.lat = lat;
+        me.w_ie_n = self.cfg.earth.omega_ie_n(lat);
+        me.g_n = self.cfg.earth.gravity_n(&p);
+        me.latitude_free = false;
+        me
     }
 
     /// `V_n0(t)`: the integrated apparent gravity in the frozen nav frame (closed form).
@@ -171,9 +303,14 @@ impl InertialAligner {
     /// Least-squares polynomial `V_b0(t) ≈ Σ_{j=1..4} a_j t^j`, per component (columns of
     /// the returned 4×3 coefficient matrix), time scaled by T for conditioning.
     fn fit(&self) -> Result<(DMatrix<f64>, f64), AlignError> {
+        self.fit_degree(FIT_DEGREE)
+    }
+
+    /// [`Self::fit`] with polynomial degree `degree`.
+    fn fit_degree(&self, degree: usize) -> Result<(DMatrix<f64>, f64), AlignError> {
         let n = self.epochs.len();
         let t_end = self.epochs[n - 1].0;
-        let a = DMatrix::from_fn(n, FIT_DEGREE, |k, j| {
+        let a = DMatrix::from_fn(n, degree, |k, j| {
             (self.epochs[k].0 / t_end).powi(j as i32 + 1)
         });
         let y = DMatrix::from_fn(n, 3, |k, c| self.epochs[k].1[c]);
@@ -187,6 +324,9 @@ impl InertialAligner {
     /// The alignment at the last sample: `C_b^n(T)`.
     pub fn solution(&self) -> Result<Matrix3<f64>, AlignError> {
         self.checker.require(self.cfg.min_duration)?;
+        if self.latitude_free {
+            return self.at_latitude(self.latitude()?.lat).solution();
+        }
         let c_b0_n0 = self.initial_attitude()?;
         let t = self.checker.duration();
         let c = self.c_n_n0(t).transpose() * c_b0_n0 * self.q_b_b0.to_rotation_matrix().matrix();
@@ -261,7 +401,20 @@ impl Aligner for InertialAligner {
 
     fn finish(&mut self) -> Result<AlignResult, AlignError> {
         let c = self.solution()?;
-        let s = analytic_attitude_sigma(&self.cfg, self.checker.duration());
+        let t = self.checker.duration();
+        let mut s = analytic_attitude_sigma(&self.cfg, t);
+        if self.latitude_free {
+            // the analytic σ at the estimated latitude, plus: the nav frame's Earth
+            // rotation over T, exp(ω_ie^n T), is off by Ω T (−sin L, 0, −cos L) δL, a north
+            // (level) and a down (heading) error
+            let l = self.latitude()?;
+            let mut cfg = self.cfg.clone();
+            cfg.position.lat = l.lat;
+            s = analytic_attitude_sigma(&cfg, t);
+            let wt = self.cfg.earth.omega_ie * t * l.sigma;
+            s[0] = s[0].hypot(wt * l.lat.sin());
+            s[2] = s[2].hypot(wt * l.lat.cos());
+        }
         analytic_result(Method::InertialCoarse, &self.cfg, c, &s, &self.checker)
     }
 }

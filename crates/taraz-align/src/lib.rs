@@ -52,7 +52,7 @@ pub use coarse::{coarse_align, printed_matrix, CoarseAligner, CoarseMethod, Coar
 pub use config::{AlignConfig, BiasCovModel, Mode, MotionPolicy, Priors};
 pub use driver::{FineAligner, FineModel};
 pub use error::AlignError;
-pub use inertial::{InertialAligner, InertialSolver};
+pub use inertial::{InertialAligner, InertialSolver, LatitudeEstimate};
 pub use multi_position::{MultiPositionAligner, PositionAttitude, PositionSolution};
 pub use proposed::ProposedAligner;
 pub use result::{

@@ -136,3 +136,72 @@ fn moored_ship_fine_alignment() {
         r.diagnostics.nis_mean
     );
 }
+
+/// Latitude-free option: the latitude from the data (the cone the apparent gravity traces
+/// about the Earth axis) on a static and on the swaying log, with biases drawn from the
+/// priors each run (so the printed σ is a claim): every error within 4σ, and the mean of
+/// (error/σ)² over 30 seeds (per log type) inside the 99.9 % band of a mean of 30 χ²(1).
+/// The latitude-free attitude's NEES (seed 0) is below the χ²(3) 0.9999 quantile; a
+/// southern site gets the hemisphere right (the sign from the t³ term).
+#[test]
+fn latitude_from_the_data() {
+    let runs = 30;
+    let band = taraz_filter::nees_band(1, runs, 0.999).unwrap();
+    for swaying in [false, true] {
+        let mut nees = 0.0;
+        for seed in 0..runs as u64 {
+            let (mut s, mut cfg) = moored_ship(300.0, 500 + seed);
+            if !swaying {
+                s.sway.clear();
+            }
+            s.errors.gyro.bias = Vector3::zeros();
+            s.errors.accel.bias = Vector3::zeros();
+            s.errors.gyro.bias_sigma = cfg.priors.gyro_bias;
+            s.errors.accel.bias_sigma = cfg.priors.accel_bias;
+            let truth_lat = cfg.position.lat;
+            // the aligner is told a wrong latitude: the latitude-free path must not use it
+            cfg.position.lat = 10.0 * DEG;
+            let log = s.run().unwrap();
+            let mut a = InertialAligner::new(&cfg, InertialSolver::CurveFit)
+                .unwrap()
+                .latitude_free();
+            for smp in &log.samples {
+                a.push(smp).unwrap();
+            }
+            let l = a.latitude().unwrap();
+            let e = l.lat - truth_lat;
+            if seed == 0 {
+                eprintln!(
+                    "swaying {swaying}: lat {:.5}° σ {:.5}° error {:.5}°",
+                    l.lat / DEG,
+                    l.sigma / DEG,
+                    e / DEG
+                );
+                let r = a.finish().unwrap();
+                let (att_end, _, _) = s.truth(log.samples.last().unwrap().t);
+                let (n, _) = r.attitude.nees(&att_end, 1.0).unwrap();
+                assert!(n < 21.1, "latitude-free attitude NEES {n}");
+            }
+            assert!(e.abs() < 4.0 * l.sigma, "seed {seed}: {e} vs σ {}", l.sigma);
+            nees += (e / l.sigma).powi(2);
+        }
+        let m = nees / runs as f64;
+        eprintln!("swaying {swaying}: mean (e/σ)² {m:.2}, band {band:?}");
+        assert!(band.0 < m && m < band.1, "swaying {swaying}: {m}");
+    }
+    let (mut s, mut cfg) = moored_ship(300.0, 77);
+    s.position.lat = -34.0 * DEG;
+    cfg.position.lat = 0.0;
+    let log = s.run().unwrap();
+    let mut a = InertialAligner::new(&cfg, InertialSolver::CurveFit).unwrap();
+    for smp in &log.samples {
+        a.push(smp).unwrap();
+    }
+    let l = a.latitude().unwrap();
+    assert!(
+        (l.lat + 34.0 * DEG).abs() < 4.0 * l.sigma,
+        "south: {:.4}° σ {:.4}°",
+        l.lat / DEG,
+        l.sigma / DEG
+    );
+}
