@@ -1,0 +1,122 @@
+//! Acceptance: a vehicle at rest with its engine idling. Angular vibration 0.02° at 13 Hz
+//! and 0.01° at 27 Hz on every axis (two [`Sway`]s: the simulator's exact rotation
+//! truth), linear vibration 0.05 m/s² RMS per axis in 10–40 Hz ([`Vibration`], added to
+//! f^b), navigation-grade sensors (ARW 0.001 °/√h, VRW 0.0025 m/s/√h, turn-on biases
+//! drawn from the priors 0.01 °/h and 25 µg), lat 45°, 300 s at 200 Hz.
+
+use nalgebra::Vector3;
+use taraz_align::{align, align_log, AlignConfig, Method, Mode, Priors};
+use taraz_earth::Geodetic;
+use taraz_imu::sim::{Scenario, Sway, Vibration};
+use taraz_imu::units::{DEG, DEG_PER_H, DEG_PER_SQRT_H, MICRO_G, MPS_PER_SQRT_H};
+use taraz_imu::ImuErrorSpec;
+use taraz_scenario::white_noise;
+use taraz_sins::Attitude;
+
+const ARW: f64 = 0.001;
+const VRW: f64 = 0.0025;
+const DURATION_S: f64 = 300.0;
+
+fn idling(seed: u64) -> (Scenario, AlignConfig) {
+    let site = Geodetic::from_degrees(45.0, 10.0, 100.0);
+    let (ag, gg) = (25.0 * MICRO_G, 0.01 * DEG_PER_H);
+    let mut spec = ImuErrorSpec::white_noise(ARW, VRW);
+    spec.gyro.bias_sigma = gg;
+    spec.accel.bias_sigma = ag;
+    let s = Scenario::new(
+        site,
+        Attitude::from_euler_degrees(1.0, -2.0, 140.0),
+        DURATION_S,
+        200.0,
+        spec,
+        seed,
+    )
+    .with_sway(Sway::new(
+        Vector3::repeat(0.02 * DEG),
+        Vector3::repeat(1.0 / 13.0),
+    ))
+    .with_sway(Sway::new(
+        Vector3::repeat(0.01 * DEG),
+        Vector3::repeat(1.0 / 27.0),
+    ))
+    .with_vibration(Vibration::new(0.05, 0.0, 10.0, 40.0));
+    let noise = white_noise(ARW * DEG_PER_SQRT_H, VRW * MPS_PER_SQRT_H).unwrap();
+    let mut cfg = AlignConfig::new(site, Mode::UnknownAttitude, noise);
+    cfg.priors = Priors {
+        accel_bias: ag,
+        gyro_bias: gg,
+        velocity: 0.01,
+    };
+    (s, cfg)
+}
+
+/// The inertial methods: heading within 1.5× the bias floor |b_gE|/(Ω cos L) of this
+/// run's drawn gyro bias plus 3σ of the white-noise floor ARW/√T/(Ω cos L), and within
+/// 3.5σ of the printed σ (below 0.3°); attitude NEES below the χ²(3) 0.9999 quantile
+/// (21.1). The static methods (stated, not endorsed): the detector derives its thresholds
+/// from the data, and a vibration that is the same over the whole log looks quiet to it,
+/// so `align_log` runs them (input judged static, asserted here); their numbers are
+/// printed and quoted in docs/aligners.md (the traditional EKF's level error is many
+/// times its σ on this log).
+#[test]
+fn idling_vehicle() {
+    let (s, cfg) = idling(41);
+    let it = s.iter().unwrap();
+    let turn_on = it.turn_on();
+    let log = s.run().unwrap();
+    let (truth, _, _) = s.truth(log.samples.last().unwrap().t);
+    let wh = cfg.earth.omega_ie * cfg.position.lat.cos();
+    let noise = ARW * DEG_PER_SQRT_H / DURATION_S.sqrt() / wh;
+    let b_e = (truth.c_b_n() * turn_on.gyro_bias)[1];
+    let floor = b_e.abs() / wh;
+    eprintln!(
+        "bias floor {:.4}°, noise floor {:.4}°",
+        floor / DEG,
+        noise / DEG
+    );
+    for m in [Method::InertialCoarse, Method::Inertial] {
+        let r = align(log.samples.iter(), &cfg, m).unwrap();
+        check(m.name(), &r, &truth, floor, noise);
+    }
+    for m in [Method::Coarse, Method::Traditional, Method::Proposed] {
+        let r = align_log(&log, &cfg, m).unwrap();
+        assert_eq!(r.diagnostics.input_static, Some(true), "{}", m.name());
+        // against the mean attitude and against the one at the last sample (which
+        // carries the vibration's instantaneous angle, up to 0.03°)
+        for (what, t) in [("mean", &s.attitude), ("end", &truth)] {
+            let e = r.attitude.error_against(t);
+            let (nees, _) = r.attitude.nees(t, 1.0).unwrap();
+            eprintln!(
+                "{} (static method) vs {what}: heading error {:.4}° σ {:.4}°, level {:.2e} {:.2e} rad σ {:.2e}, NEES {nees:.1}",
+                m.name(),
+                e[2] / DEG,
+                r.attitude.sigma()[2] / DEG,
+                e[0],
+                e[1],
+                r.attitude.sigma()[0]
+            );
+        }
+    }
+}
+
+fn check(name: &str, r: &taraz_align::AlignResult, truth: &Attitude, floor: f64, noise: f64) {
+    let e = r.attitude.error_against(truth);
+    let sig = r.attitude.sigma();
+    eprintln!(
+        "{name}: heading error {:.4}° σ {:.4}°, level {:.2e} {:.2e} rad σ {:.2e}",
+        e[2] / DEG,
+        sig[2] / DEG,
+        e[0],
+        e[1],
+        sig[0]
+    );
+    assert!(
+        e[2].abs() < 1.5 * floor + 3.0 * noise,
+        "{name}: heading {:.4}°",
+        e[2] / DEG
+    );
+    assert!(e[2].abs() < 3.5 * sig[2], "{name}: heading vs σ");
+    assert!(sig[2] < 0.3 * DEG, "{name}: heading σ {:.3}°", sig[2] / DEG);
+    let (nees, _) = r.attitude.nees(truth, 1.0).unwrap();
+    assert!(nees < 21.1, "{name}: attitude NEES {nees}");
+}
