@@ -93,7 +93,7 @@ impl TraditionalAligner {
     pub fn moving_base(cfg: &AlignConfig, start: &Start) -> Result<Self, AlignError> {
         let mut c = cfg.clone();
         c.nominal_interval = 1;
-        c.cov_interval = 10.min(cfg.update_interval);
+        c.cov_interval = cfg.update_interval;
         let mut a = Self::from_start(&c, start)?;
         let m = a.model_mut();
         m.moving = true;
