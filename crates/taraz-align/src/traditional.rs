@@ -86,7 +86,7 @@ pub(crate) fn rest_point(cfg: &AlignConfig, c_b_n: &Matrix3<f64>) -> OperatingPo
 impl TraditionalAligner {
     /// The moving-base variant (sway, vibration): the same 15 (+3)-state model, but the
     /// nominal state is integrated at every sample (coning and sculling across samples,
-    /// no summing), the covariance is propagated every 10 samples with `F` re-evaluated
+    /// no summing), the covariance is propagated once per update with `F` re-evaluated
     /// at the current nominal attitude (the attitude really turns, so the first-estimate
     /// rule of the static aligner does not apply) and discretised by the second-order
     /// series. Start from the inertial-frame coarse solution at the first sample.
