@@ -150,7 +150,12 @@ fn accel_in_g_is_refused_naming_the_unit() {
         s.accel /= taraz_imu::units::G0;
     }
     let p = write(dir.path(), "g.csv", &log);
-    assert_refused(&align(&p, &[]), "gravity-magnitude", "--accel-units g");
+    // the reader's static check names the unit first (taraz_imu::validate)
+    let r = align(&p, &[]);
+    assert_eq!(r.code, 2, "{}", r.stderr);
+    assert!(r.stderr.contains("--accel-units g"), "{}", r.stderr);
+    let r = align(&p, &["--accel-units", "g"]);
+    assert_eq!(r.code, 0, "{}", r.stderr);
 }
 
 /// 100 Hz stamped in milliseconds (a "0.1 Hz, 3.3 h" log): exit 2 naming the unit.
@@ -163,7 +168,19 @@ fn millisecond_timestamps_are_refused() {
     }
     log.dt *= 1000.0;
     let p = write(dir.path(), "ms.csv", &log);
-    assert_refused(&align(&p, &[]), "time-units", "milliseconds");
+    // refused by the reader (line 3: the first interval), naming the flag
+    let r = align(&p, &[]);
+    assert_eq!(r.code, 2, "{}", r.stderr);
+    assert!(
+        r.stderr.contains("milliseconds") && r.stderr.contains("--time-units ms"),
+        "{}",
+        r.stderr
+    );
+    // and read with the flag: a 100-Hz, 120-s log
+    let r = align(&p, &["--time-units", "ms"]);
+    assert_eq!(r.code, 0, "{}", r.stderr);
+    let j = r.json.expect("json");
+    assert!((j["rate_hz"].as_f64().unwrap() - 100.0).abs() < 1e-6, "{j}");
 }
 
 /// The wrong sign of `--lat` on a tactical gyro: exit 2 naming the right `--lat`.

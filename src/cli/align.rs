@@ -354,6 +354,16 @@ pub fn run(args: &AlignArgs) -> Result<(), CliError> {
     };
     let (methods, why) = methods_for(&args.method, &full)?;
     let moving = methods.iter().all(Method::moving_base);
+    // the reader's validation first: it knows the data form (rates vs increments, units)
+    // and names the span; the sanity checks then judge what passed
+    let checks = StaticChecks {
+        gravity: taraz_earth::normal_gravity(position.lat, position.height),
+        ..StaticChecks::default()
+    };
+    if !Method::from_name(&args.method).is_some_and(|m| m.moving_base()) && args.method != "auto" {
+        full.check_static(&checks)
+            .map_err(|e| CliError::from(e).context(&args.input.log.display().to_string()))?;
+    }
     // sanity checks of the data against the site and options (static methods: a moving
     // base legitimately turns)
     let sanity = if moving {
@@ -369,14 +379,6 @@ pub fn run(args: &AlignArgs) -> Result<(), CliError> {
         check_log(&full, &sc)
             .map_err(|e| CliError::from(e).context(&args.input.log.display().to_string()))?
     };
-    let checks = StaticChecks {
-        gravity: taraz_earth::normal_gravity(position.lat, position.height),
-        ..StaticChecks::default()
-    };
-    if !Method::from_name(&args.method).is_some_and(|m| m.moving_base()) && args.method != "auto" {
-        full.check_static(&checks)
-            .map_err(|e| CliError::from(e).context(&args.input.log.display().to_string()))?;
-    }
     if moving && args.window.len() > 1 {
         return Err(CliError::usage(
             "several --window are accepted by the static methods only (coarse, traditional, proposed, all); a moving-base method uses one continuous log",

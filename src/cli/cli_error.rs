@@ -187,13 +187,11 @@ mod tests {
     }
 
     #[test]
-    fn a_zero_noise_from_the_data_says_the_log_has_no_noise() {
-        let e = CliError::from(AlignError::Config("noise.vrw must be > 0".into()));
-        assert_eq!(e.exit_code(), 2);
-        assert!(e.message().contains("no accelerometer noise"));
-        assert!(e.message().contains("--arw") && e.message().contains("--grade"));
-        // Other configuration errors pass through unchanged.
+    fn aligner_configuration_errors_are_usage_errors_passed_through() {
+        // A noise-less log is refused in taraz_align::policy (tests/cli_inputs.rs
+        // checks its message); here: the CLI keeps the library's sentence, exit 2.
         let e = CliError::from(AlignError::Config("priors.velocity must be > 0".into()));
+        assert_eq!(e.exit_code(), 2);
         assert!(e.message().contains("priors.velocity must be > 0"));
     }
 }

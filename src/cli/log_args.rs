@@ -5,7 +5,9 @@ use std::io::{BufRead, BufReader};
 use std::path::PathBuf;
 
 use clap::{Args, ValueEnum};
-use taraz_imu::io::{AccelUnit, AngleUnit, ColumnNames, GyroUnit, ImuReader, ReadOptions};
+use taraz_imu::io::{
+    AccelUnit, AngleUnit, ColumnNames, GyroUnit, ImuReader, ReadOptions, TimeUnit,
+};
 use taraz_imu::{AxisMap, DataForm, ImuLog};
 
 use super::cli_error::CliError;
@@ -45,6 +47,11 @@ pub struct LogArgs {
     /// The gyro/accelerometer columns hold increments Δθ (rad), Δv (m/s) per sample.
     #[arg(long)]
     pub increments: bool,
+    /// Unit of the time column: s, ms, us, ns (default s; a first interval above 1 s
+    /// without this flag is refused as a likely ms/µs/ns column: `--time-units s` reads
+    /// genuinely slow data).
+    #[arg(long, value_name = "UNIT")]
+    pub time_units: Option<String>,
     /// Sensor-to-body axes: frd (default), rfu, flu, or x=±a,y=±b,z=±c.
     #[arg(long, value_name = "MAP", default_value = "frd")]
     pub axes: String,
@@ -75,6 +82,9 @@ impl LogArgs {
         }
         if self.increments {
             opts.form = Some(DataForm::Increment);
+        }
+        if let Some(u) = &self.time_units {
+            opts.time_unit = Some(u.parse::<TimeUnit>()?);
         }
         if let Some(c) = &self.columns {
             let parts: Vec<String> = c.split(',').map(|s| s.trim().to_string()).collect();

@@ -227,7 +227,7 @@ pub enum ImuError {
         fix: String,
     },
     /// The time column is not in seconds (milli-, micro- or nanoseconds, e.g. an epoch).
-    #[error("{loc}: time stamps step by {} per row, a sample rate of {} Hz if they were seconds; expected seconds: they look like {unit} ({} Hz); divide the time column by {} (or read with ReadOptions::time_unit = {short})", Sig(*.dt), Sig(1.0 / *.dt), Sig(*.factor / *.dt), Sig(*.factor))]
+    #[error("{loc}: time stamps step by {} per row, a sample rate of {} Hz if they were seconds; expected seconds: they look like {unit} ({} Hz); divide the time column by {} (or read with --time-units {short})", Sig(*.dt), Sig(1.0 / *.dt), Sig(*.factor / *.dt), Sig(*.factor))]
     TimeUnit {
         /// Location of the second data row.
         loc: Loc,
