@@ -15,9 +15,19 @@ fn main() {
     let runs: usize = args.get(1).and_then(|s| s.parse().ok()).unwrap_or(50);
     let poses: usize = args.get(2).and_then(|s| s.parse().ok()).unwrap_or(36);
     let stat: f64 = args.get(3).and_then(|s| s.parse().ok()).unwrap_or(3.0);
+    let seed0: u64 = std::env::var("SEED0")
+        .ok()
+        .and_then(|s| s.parse().ok())
+        .unwrap_or(1000);
+    let mut opts = support::options();
+    if let Ok(m) = std::env::var("MULT") {
+        opts.multipliers = m.split(',').filter_map(|v| v.parse().ok()).collect();
+    }
     let (ta, tg) = support::truth();
     let (mut na, mut ng) = (Vec::new(), Vec::new());
-    let mut nk: Vec<f64> = Vec::new();
+    let mut ns: Vec<f64> = Vec::new();
+    let mut ratio: Vec<f64> = Vec::new();
+    let mut scaled = 0usize;
     let mut worst_a = [0.0f64; 9];
     let mut worst_g = [0.0f64; 9];
     let mut z2a = [0.0f64; 9];
@@ -25,9 +35,9 @@ fn main() {
     let mut z1a = [0.0f64; 9];
     let mut z1g = [0.0f64; 9];
     for run in 0..runs {
-        let seed = 1000 + run as u64;
+        let seed = seed0 + run as u64;
         let sim = support::simulate(support::schedule(poses, stat, seed), seed);
-        let rep = match calibrate(&sim.log, &support::options()) {
+        let rep = match calibrate(&sim.log, &opts) {
             Ok(r) => r,
             Err(e) => {
                 println!("run {run}: {e}");
@@ -46,47 +56,14 @@ fn main() {
             z2a[i] += (a[i] - ta[i]).powi(2) / rep.accel_covariance[(i, i)];
             z2g[i] += (g[i] - tg[i]).powi(2) / rep.gyro_covariance[(i, i)];
         }
-        {
-            // Residuals at the true parameters, standardised by the white-noise σ of each
-            // interval mean (expect mean 0, RMS 1).
-            let spec = support::spec();
-            let truth = taraz_calib::TriadCalibration::from_errors(&spec.accel).unwrap();
-            let sig = spec.accel.white_sigma(sim.log.dt);
-            let z: Vec<f64> = rep
-                .intervals
-                .iter()
-                .map(|iv| {
-                    let s = &sim.log.samples[iv.first..iv.end];
-                    let m =
-                        s.iter().map(|x| x.accel).sum::<nalgebra::Vector3<f64>>() / s.len() as f64;
-                    (truth.apply(&m).norm() - rep.calibration.gravity)
-                        / (sig / (s.len() as f64).sqrt())
-                })
-                .collect();
-            let mz = z.iter().sum::<f64>() / z.len() as f64;
-            let rz = (z.iter().map(|v| v * v).sum::<f64>() / z.len() as f64).sqrt();
-            let nbar = rep
-                .intervals
-                .iter()
-                .map(|i| (i.end - i.first) as f64)
-                .sum::<f64>()
-                / rep.intervals.len() as f64;
-            let known = sig * sig / nbar;
-            let a = support::accel_vector(&rep.calibration.accel);
-            let nees_known =
-                support::nees(&a, &ta, &rep.accel_covariance) * rep.accel_residual_variance / known;
-            nk.push(nees_known);
-            if std::env::var("DIAG").is_ok() {
-                println!(
-                    "run {run}: NEES with the known σ {nees_known:.1}, σ̂/σ {:.2}",
-                    (rep.accel_residual_variance / known).sqrt()
-                );
-                println!(
-                    "run {run}: residual at truth: mean z {mz:+.2}, RMS z {rz:.2}; first z {:.2}",
-                    z[0]
-                );
-            }
-        }
+        // The same NEES with the residual-scaled σ̂² of Tedaldi et al. (the covariance
+        // before this crate used the measured noise), for comparison.
+        let reduced = rep.accel_chi2 / rep.accel_dof as f64;
+        ns.push(na[na.len() - 1] * rep.accel_covariance_scale / reduced);
+        // Measured per-sample noise against the simulated white noise.
+        let sig = support::spec().accel.white_sigma(sim.log.dt);
+        ratio.push(rep.accel_noise_sd.mean() / sig);
+        scaled += usize::from(rep.accel_covariance_scale > 1.0);
         if run == 0 {
             let c = &rep.calibration;
             println!(
@@ -137,29 +114,40 @@ fn main() {
     }
     let n = na.len() as f64;
     let mean = |v: &[f64]| v.iter().sum::<f64>() / v.len() as f64;
-    // Average NEES of n runs of a 9-dof χ²: mean 9, σ = √(2·9/n); 95 % band ≈ ±1.96σ.
-    let half = 1.96 * (18.0 / n).sqrt();
-    // With σ̂² estimated from m − 9 = 27 residual dof the NEES is 9·F(9, 27): mean 9·27/25.
-    println!("(with σ̂ from 27 residual dof the expected mean is 9·27/25 = 9.72)");
+    let (lo, hi) = taraz_filter::nees_band(9, na.len(), 0.95).expect("valid band");
+    // Gyro: σ̂² from 2(m − 1) − 9 residual dof, so 9·F(9, ν) (mean 9ν/(ν − 2)); band of the
+    // mean of n runs by the normal approximation (variance of F below).
+    let nu = (2 * (poses - 1) - 9) as f64;
+    let f_var = |d1: f64, d2: f64| {
+        2.0 * d2 * d2 * (d1 + d2 - 2.0) / (d1 * (d2 - 2.0).powi(2) * (d2 - 4.0))
+    };
+    let g_mean = 9.0 * nu / (nu - 2.0);
+    let g_half = 1.96 * 9.0 * (f_var(9.0, nu) / n).sqrt();
     println!(
-        "{} runs: mean NEES accel {:.2}, gyro {:.2}; 95% band for 9 dof [{:.2}, {:.2}]",
+        "{} runs: mean NEES accel {:.2} (χ²(9) band of the mean [{lo:.2}, {hi:.2}]); \
+         covariance scaled by the χ² test in {scaled} runs",
         na.len(),
-        mean(&na),
-        mean(&ng),
-        9.0 - half,
-        9.0 + half
+        mean(&na)
     );
-    let mut sorted = na.clone();
-    sorted.sort_by(f64::total_cmp);
     println!(
-        "accel NEES sorted: {:?}",
-        sorted.iter().map(|v| format!("{v:.1}")).collect::<Vec<_>>()
+        "  gyro {:.2} (9·F(9, {nu}) mean {g_mean:.2}, band [{:.2}, {:.2}])",
+        mean(&ng),
+        g_mean - g_half,
+        g_mean + g_half
     );
-    if !nk.is_empty() {
-        println!(
-            "mean NEES accel with the known σ: {:.2}",
-            nk.iter().sum::<f64>() / nk.len() as f64
-        );
+    let dof_a = (poses - 9) as f64;
+    println!(
+        "  accel with the residual-scaled σ̂ instead: {:.2} (9·F(9, {dof_a}) mean {:.2})",
+        mean(&ns),
+        9.0 * dof_a / (dof_a - 2.0)
+    );
+    println!(
+        "  measured / simulated white noise: mean {:.4}",
+        mean(&ratio)
+    );
+    if std::env::var("DIAG").is_ok() {
+        println!("per-run accel NEES: {:?}", na);
+        println!("per-run gyro NEES: {:?}", ng);
     }
     println!("mean z² per parameter (1 = consistent):");
     println!("  accel {:?}", z2a.map(|v| format!("{:.2}", v / n)));

@@ -186,9 +186,18 @@ pub struct CalibrationReport {
     pub accel_residuals_before: Vec<f64>,
     /// Gyro fit residual angles per transition (rad).
     pub gyro_residuals: Vec<f64>,
-    /// Accelerometer σ̂² ((m/s²)², SI): weighted residual sum of squares / (m − 9), the
-    /// variance of ‖a‖ − g for an interval of mean length that scales the covariance.
-    pub accel_residual_variance: f64,
+    /// χ² of the accelerometer fit: Σ_j (‖a_j‖ − g)²/σ_j², σ_j the white-noise σ of
+    /// interval j's mean along gravity from the measured within-interval noise. Expect
+    /// χ²(`accel_dof`) when the model fits and the noise is white.
+    pub accel_chi2: f64,
+    /// Residual degrees of freedom of the accelerometer fit, m − 9.
+    pub accel_dof: usize,
+    /// Factor applied to the known-noise accelerometer covariance: 1, or χ²/dof when χ²
+    /// exceeds its 99 % quantile (see `docs/calibration.md`).
+    pub accel_covariance_scale: f64,
+    /// Per-sample accelerometer white noise measured within the static intervals, per axis
+    /// (m/s², SI-scaled).
+    pub accel_noise_sd: Vector3<f64>,
     /// Gyro σ̂² (rad², per residual component): sum of squares / (2(m − 1) − 9).
     pub gyro_residual_variance: f64,
 }
@@ -413,6 +422,28 @@ struct Candidate {
     disturbed: Vec<Interval>,
     means: Vec<Vector3<f64>>,
     fit: AccelFit,
+    /// Pooled per-sample accelerometer noise covariance ((m/s²)², SI-scaled).
+    noise: Matrix3<f64>,
+}
+
+/// Per-sample noise covariance pooled over the static intervals: Σ (x_i − s_j)(x_i − s_j)ᵀ
+/// / Σ (N_j − 1), x_i the samples and s_j the mean of interval j. Unbiased for white
+/// noise; a motion left in an interval inflates it (then the σ's are conservative).
+fn within_interval_covariance(
+    log: &ImuLog,
+    intervals: &[Interval],
+    means: &[Vector3<f64>],
+) -> Matrix3<f64> {
+    let mut sum = Matrix3::zeros();
+    let mut dof = 0usize;
+    for (iv, m) in intervals.iter().zip(means) {
+        for x in &log.samples[iv.first..iv.end] {
+            let d = x.accel - m;
+            sum += d * d.transpose();
+        }
+        dof += (iv.end - iv.first).saturating_sub(1);
+    }
+    sum / dof.max(1) as f64
 }
 
 /// Calibrates accelerometer and gyro from a multi-position log (see the crate docs).
@@ -502,11 +533,21 @@ pub fn calibrate(log: &ImuLog, opts: &CalibOptions) -> Result<CalibrationReport,
             continue;
         }
         let means: Vec<Vector3<f64>> = intervals.iter().map(|iv| mean_of(&si, iv, true)).collect();
-        let mean_len =
-            intervals.iter().map(|iv| iv.end - iv.first).sum::<usize>() as f64 / means.len() as f64;
+        let noise = within_interval_covariance(&si, &intervals, &means);
+        // w_j = 1/σ_j, σ_j² = u_jᵀ Σ u_j / N_j the white-noise variance of ‖s_j‖ (first
+        // order, u_j = s_j/‖s_j‖): the weighted residuals have unit variance.
         let weights: Vec<f64> = intervals
             .iter()
-            .map(|iv| ((iv.end - iv.first) as f64 / mean_len).sqrt())
+            .zip(&means)
+            .map(|(iv, s)| {
+                let u = s / s.norm();
+                let v = (u.transpose() * noise * u)[(0, 0)] / (iv.end - iv.first) as f64;
+                if v > 0.0 {
+                    1.0 / v.sqrt()
+                } else {
+                    1.0
+                }
+            })
             .collect();
         match fit_accel(&means, &weights, opts.gravity, opts.rank_tolerance) {
             Ok(fit) => {
@@ -523,6 +564,7 @@ pub fn calibrate(log: &ImuLog, opts: &CalibOptions) -> Result<CalibrationReport,
                         disturbed: rep.disturbed,
                         means,
                         fit,
+                        noise,
                     });
                 }
             }
@@ -618,6 +660,43 @@ pub fn calibrate(log: &ImuLog, opts: &CalibOptions) -> Result<CalibrationReport,
         reason,
     })?;
     let gyro_residuals = gp.angles(&gsol.x);
+
+    // Accelerometer covariance (SI-scaled): the known-noise (JᵀJ)⁻¹ of the unit-variance
+    // residuals, scaled by the reduced χ² only when the fit rejects the white-noise model
+    // at 1 % (motion left in the intervals, correlated noise, a model misfit).
+    let accel_dof = best.means.len().saturating_sub(9).max(1);
+    let accel_chi2 = best.fit.sol.rss;
+    let accel_crit = taraz_filter::chi2_quantile(0.99, accel_dof as f64).unwrap_or(f64::INFINITY);
+    let accel_scale = if accel_chi2 > accel_crit {
+        accel_chi2 / accel_dof as f64
+    } else {
+        1.0
+    };
+    let accel_cov_si = &best.fit.sol.jtj_inv * accel_scale;
+    // Gyro covariance: σ̂²(JᵀJ)⁻¹ from the angle residuals, plus the accelerometer
+    // parameters' error carried by the gravity directions: x̂_g moves by
+    // S δx_a, S = −(J_gᵀJ_g)⁻¹ J_gᵀ ∂r_g/∂x_a (central differences, step 1e-6).
+    let jg = gp.jacobian(&gsol.x);
+    let h = 1e-6;
+    let mut dr_dxa = DMatrix::zeros(jg.nrows(), 9);
+    for c in 0..9 {
+        let mut xp = best.fit.sol.x.clone();
+        let mut xm = xp.clone();
+        xp[c] += h;
+        xm[c] -= h;
+        let dirs_of = |x: &DVector<f64>| -> Vec<Vector3<f64>> {
+            let (t, k, b) = accel_model(x);
+            best.means
+                .iter()
+                .map(|s| (t * (s - b).component_mul(&k)).normalize())
+                .collect()
+        };
+        let rp = make(&dirs_of(&xp), bg).residuals(&gsol.x);
+        let rm = make(&dirs_of(&xm), bg).residuals(&gsol.x);
+        dr_dxa.set_column(c, &((rp - rm) / (2.0 * h)));
+    }
+    let sens = -(&gsol.jtj_inv * jg.transpose() * &dr_dxa);
+    let gyro_cov_si = &gsol.jtj_inv * gsol.s2() + &sens * &accel_cov_si * sens.transpose();
     let gyro_before = rms(make(&raw_dirs, Vector3::zeros()).angles(&x0).into_iter());
 
     // To output units: K_raw = nominal K, b_raw = b / nominal.
@@ -637,8 +716,8 @@ pub fn calibrate(log: &ImuLog, opts: &CalibOptions) -> Result<CalibrationReport,
         let dm = DMatrix::from_diagonal(d);
         &dm * c * &dm
     };
-    let accel_cov = scale_cov(&best.fit.sol.covariance, &da);
-    let gyro_cov = scale_cov(&gsol.covariance, &dg);
+    let accel_cov = scale_cov(&accel_cov_si, &da);
+    let gyro_cov = scale_cov(&gyro_cov_si, &dg);
     let corr = |c: &DMatrix<f64>| -> Vec<Vec<f64>> {
         (0..c.nrows())
             .map(|i| (0..c.ncols()).map(|j| c[(i, j)]).collect())
@@ -655,7 +734,7 @@ pub fn calibrate(log: &ImuLog, opts: &CalibOptions) -> Result<CalibrationReport,
     accel.scale_sigma = Vector3::from_fn(|i, _| sig(&accel_cov, 3 + i));
     accel.bias_sigma = Vector3::from_fn(|i, _| sig(&accel_cov, 6 + i));
     accel.parameters = ACCEL_PARAMS.iter().map(|s| s.to_string()).collect();
-    accel.correlation = corr(&best.fit.sol.correlation);
+    accel.correlation = corr(&nlls::correlation(&accel_cov_si));
     accel.residual_rms = best.fit.rms;
     accel.residual_rms_before = accel_before;
 
@@ -671,7 +750,7 @@ pub fn calibrate(log: &ImuLog, opts: &CalibOptions) -> Result<CalibrationReport,
     gyro.bias = bg / ng;
     gyro.bias_sigma = bg_sd / ng;
     gyro.parameters = GYRO_PARAMS.iter().map(|s| s.to_string()).collect();
-    gyro.correlation = corr(&gsol.correlation);
+    gyro.correlation = corr(&nlls::correlation(&gyro_cov_si));
     gyro.residual_rms = rms(gyro_residuals.iter().copied());
     gyro.residual_rms_before = gyro_before;
 
@@ -693,7 +772,10 @@ pub fn calibrate(log: &ImuLog, opts: &CalibOptions) -> Result<CalibrationReport,
         accel_residuals,
         accel_residuals_before,
         gyro_residuals,
-        accel_residual_variance: best.fit.sol.s2,
-        gyro_residual_variance: gsol.s2,
+        accel_chi2,
+        accel_dof,
+        accel_covariance_scale: accel_scale,
+        accel_noise_sd: Vector3::from_fn(|i, _| best.noise[(i, i)].sqrt()),
+        gyro_residual_variance: gsol.s2(),
     })
 }

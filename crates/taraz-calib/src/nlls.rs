@@ -52,15 +52,39 @@ impl<R: Residuals> LeastSquaresProblem<f64, na34::Dyn, na34::Dyn> for Adapter<'_
     }
 }
 
-/// A converged fit with its covariance.
+/// A converged fit: the solution and (JᵀJ)⁻¹ at it.
 #[derive(Debug, Clone)]
 pub(crate) struct Solution {
     pub x: DVector<f64>,
-    /// σ̂² (JᵀJ)⁻¹ with σ̂² = ‖r‖²/dof.
-    pub covariance: DMatrix<f64>,
-    pub correlation: DMatrix<f64>,
+    /// (JᵀJ)⁻¹ at the solution: the covariance when the residuals have unit variance.
+    pub jtj_inv: DMatrix<f64>,
+    /// ‖r‖² at the solution.
+    pub rss: f64,
+    /// Residual degrees of freedom given to [`solve`].
+    pub dof: usize,
+}
+
+impl Solution {
     /// σ̂² = ‖r‖²/dof.
-    pub s2: f64,
+    pub fn s2(&self) -> f64 {
+        self.rss / self.dof.max(1) as f64
+    }
+}
+
+/// Correlation matrix of a covariance (1 on the diagonal, 0 where a σ is 0).
+pub(crate) fn correlation(covariance: &DMatrix<f64>) -> DMatrix<f64> {
+    let sigma = covariance.diagonal().map(|v| v.max(0.0).sqrt());
+    let n = sigma.len();
+    DMatrix::from_fn(n, n, |i, k| {
+        let d = sigma[i] * sigma[k];
+        if d > 0.0 {
+            covariance[(i, k)] / d
+        } else if i == k {
+            1.0
+        } else {
+            0.0
+        }
+    })
 }
 
 /// Minimises ‖r(x)‖² from `x0`; `dof` is the number of independent residual components
@@ -80,29 +104,14 @@ pub(crate) fn solve<R: Residuals>(
     let residuals = problem.residuals(&x);
     let j = problem.jacobian(&x);
     let jtj = j.transpose() * &j;
-    let inv = jtj
-        .clone()
+    let jtj_inv = jtj
         .try_inverse()
         .ok_or_else(|| "JᵀJ is singular at the solution".to_string())?;
-    let s2 = residuals.norm_squared() / dof.max(1) as f64;
-    let covariance = inv * s2;
-    let sigma = covariance.diagonal().map(|v| v.max(0.0).sqrt());
-    let n = sigma.len();
-    let correlation = DMatrix::from_fn(n, n, |i, k| {
-        let d = sigma[i] * sigma[k];
-        if d > 0.0 {
-            covariance[(i, k)] / d
-        } else if i == k {
-            1.0
-        } else {
-            0.0
-        }
-    });
     Ok(Solution {
         x,
-        covariance,
-        correlation,
-        s2,
+        jtj_inv,
+        rss: residuals.norm_squared(),
+        dof,
     })
 }
 
