@@ -289,6 +289,15 @@ pub enum Simulation {
     Poses(PoseScenario),
 }
 
+/// A number for a message: plain, or with an exponent when very large or small.
+fn num(v: f64) -> String {
+    if v != 0.0 && v.is_finite() && (v.abs() >= 1e6 || v.abs() < 1e-4) {
+        format!("{v:e}")
+    } else {
+        format!("{v}")
+    }
+}
+
 /// `{field} = {value}` must lie in `lo..=hi` (finite); the error names field, value,
 /// range and unit.
 fn check(field: &str, v: f64, lo: f64, hi: f64, unit: &str) -> Result<f64, CliError> {
@@ -296,7 +305,10 @@ fn check(field: &str, v: f64, lo: f64, hi: f64, unit: &str) -> Result<f64, CliEr
         Ok(v)
     } else {
         Err(CliError::usage(format!(
-            "{field} = {v} is out of range: expected {lo}..={hi}{unit}"
+            "{field} = {} is out of range: expected {}..={}{unit}",
+            num(v),
+            num(lo),
+            num(hi)
         )))
     }
 }
@@ -307,7 +319,10 @@ fn check_pos(field: &str, v: f64, lo: f64, hi: f64, unit: &str) -> Result<f64, C
         Ok(v)
     } else {
         Err(CliError::usage(format!(
-            "{field} = {v} is out of range: expected a value > {lo} and <= {hi}{unit}"
+            "{field} = {} is out of range: expected a value > {} and <= {}{unit}",
+            num(v),
+            num(lo),
+            num(hi)
         )))
     }
 }

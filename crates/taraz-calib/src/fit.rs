@@ -66,6 +66,11 @@ pub struct CalibOptions {
     /// Rank tolerance τ of the degeneracy check (relative singular value of the
     /// dimensionless design), default 0.02 (see `docs/calibration.md`).
     pub rank_tolerance: f64,
+    /// Geodetic latitude (rad) for the Earth rate in the gyro fit: `Some` models
+    /// ω_ie (vertical part from the gravity direction, horizontal part through a fitted
+    /// north angle of the first pose); `None` leaves it out (a consumer gyro cannot see it;
+    /// a tactical one is biased without it, see `docs/calibration.md`).
+    pub latitude: Option<f64>,
 }
 
 impl CalibOptions {
@@ -80,12 +85,15 @@ impl CalibOptions {
             multipliers: vec![1.5, 2.0, 3.0, 4.0, 6.0, 8.0, 10.0],
             min_interval: 1.0,
             rank_tolerance: 0.02,
+            latitude: None,
         }
     }
 
     /// Options with WGS-84 normal gravity at latitude `lat` (rad) and height `h` (m).
     pub fn at_site(lat: f64, h: f64) -> Self {
-        Self::new(taraz_earth::normal_gravity(lat, h))
+        let mut o = Self::new(taraz_earth::normal_gravity(lat, h));
+        o.latitude = Some(lat);
+        o
     }
 
     fn validate(&self) -> Result<(), CalibError> {
@@ -126,6 +134,11 @@ impl CalibOptions {
         for &m in &self.multipliers {
             if !(m.is_finite() && m >= 1.0) {
                 return bad("multipliers", m, "finite multipliers >= 1");
+            }
+        }
+        if let Some(lat) = self.latitude {
+            if !(lat.is_finite() && lat.abs() <= std::f64::consts::FRAC_PI_2) {
+                return bad("latitude", lat, "a latitude in −π/2..=π/2 rad");
             }
         }
         if !(self.rank_tolerance > 0.0 && self.rank_tolerance < 1.0) {
@@ -342,6 +355,44 @@ struct Transition {
 struct GyroProblem {
     transitions: Vec<Transition>,
     dt: f64,
+    earth: Option<EarthRate>,
+}
+
+/// The Earth rate in the gyro fit: ω_ie^b = Ω cos L · N^b + Ω sin L · U^b with U^b the
+/// measured up direction and N^b = cos α h₁ + sin α h₂ north in the first pose (α the
+/// 10th parameter), carried through the turns.
+#[derive(Clone, Copy)]
+struct EarthRate {
+    horizontal: f64,
+    vertical: f64,
+    h1: Vector3<f64>,
+    h2: Vector3<f64>,
+}
+
+impl EarthRate {
+    fn new(lat: f64, up0: &Vector3<f64>) -> Self {
+        let pick = if up0.x.abs() < 0.9 {
+            Vector3::x()
+        } else {
+            Vector3::y()
+        };
+        let h1 = (pick - up0 * up0.dot(&pick)).normalize();
+        EarthRate {
+            horizontal: taraz_earth::OMEGA_IE * lat.cos(),
+            vertical: taraz_earth::OMEGA_IE * lat.sin(),
+            h1,
+            h2: up0.cross(&h1),
+        }
+    }
+
+    fn north0(&self, alpha: f64) -> Vector3<f64> {
+        self.h1 * alpha.cos() + self.h2 * alpha.sin()
+    }
+
+    /// ω_ie in the first pose's body axes.
+    fn w0(&self, alpha: f64, up0: &Vector3<f64>) -> Vector3<f64> {
+        self.north0(alpha) * self.horizontal + up0 * self.vertical
+    }
 }
 
 fn gyro_model(x: &DVector<f64>) -> Matrix3<f64> {
@@ -353,20 +404,45 @@ fn gyro_model(x: &DVector<f64>) -> Matrix3<f64> {
 }
 
 impl GyroProblem {
-    /// Predicted gravity direction at the end of each transition: q = Π exp(ω_k dt) is
-    /// C_{b_end}^{b_start} (exact for piecewise-constant rates), u_end = q⁻¹ u_start.
+    /// Predicted gravity direction at the end of each transition: q = Π exp(ω_nb,k dt) is
+    /// C_{b_end}^{b_start} (exact for piecewise-constant rates), u_end = q⁻¹ u_start. The
+    /// rates are raw − (initial-interval mean), so ω_ib = T K (raw − mean) + ω_ie^{b₀}, and
+    /// ω_nb = ω_ib − ω_ie^b(t) (both Earth terms only with `earth`).
     fn predicted(&self, x: &DVector<f64>) -> Vec<Vector3<f64>> {
         let tk = gyro_model(x);
-        self.transitions
-            .iter()
-            .map(|tr| {
-                let mut q = UnitQuaternion::identity();
-                for w in &tr.rates {
-                    q *= UnitQuaternion::from_scaled_axis(tk * w * self.dt);
-                }
-                q.inverse_transform_vector(&tr.from)
-            })
-            .collect()
+        let Some(e) = self.earth else {
+            return self
+                .transitions
+                .iter()
+                .map(|tr| {
+                    let mut q = UnitQuaternion::identity();
+                    for w in &tr.rates {
+                        q *= UnitQuaternion::from_scaled_axis(tk * w * self.dt);
+                    }
+                    q.inverse_transform_vector(&tr.from)
+                })
+                .collect();
+        };
+        let Some(first) = self.transitions.first() else {
+            return Vec::new();
+        };
+        let alpha = x[9];
+        let w0 = e.w0(alpha, &first.from);
+        let mut north = e.north0(alpha);
+        let mut out = Vec::with_capacity(self.transitions.len());
+        for tr in &self.transitions {
+            let up = tr.from;
+            north = (north - up * up.dot(&north)).normalize();
+            let w_ie_k = north * e.horizontal + up * e.vertical;
+            let mut q = UnitQuaternion::identity();
+            for w in &tr.rates {
+                let w_nb = tk * w + w0 - q.inverse_transform_vector(&w_ie_k);
+                q *= UnitQuaternion::from_scaled_axis(w_nb * self.dt);
+            }
+            out.push(q.inverse_transform_vector(&tr.from));
+            north = q.inverse_transform_vector(&north);
+        }
+        out
     }
 
     fn angles(&self, x: &DVector<f64>) -> Vec<f64> {
@@ -622,7 +698,7 @@ pub fn calibrate(log: &ImuLog, opts: &CalibOptions) -> Result<CalibrationReport,
         .map(|s| (ta * (s - ba).component_mul(&ka)).normalize())
         .collect();
     let raw_dirs: Vec<Vector3<f64>> = best.means.iter().map(|s| s.normalize()).collect();
-    let make = |dirs: &[Vector3<f64>], bias: Vector3<f64>| GyroProblem {
+    let make = |dirs: &[Vector3<f64>], bias: Vector3<f64>, earth: bool| GyroProblem {
         transitions: best
             .intervals
             .windows(2)
@@ -637,11 +713,19 @@ pub fn calibrate(log: &ImuLog, opts: &CalibOptions) -> Result<CalibrationReport,
             })
             .collect(),
         dt: si.dt,
+        earth: if earth {
+            opts.latitude.map(|lat| EarthRate::new(lat, &dirs[0]))
+        } else {
+            None
+        },
     };
-    let gp = make(&dirs, bg);
+    let gp = make(&dirs, bg, true);
     let n_tr = gp.transitions.len();
     let x0 = DVector::from_vec(vec![0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 1.0, 1.0, 1.0]);
-    let (rank, und) = nlls::undetermined(&gp.jacobian(&x0), opts.rank_tolerance);
+    let (rank, und) = nlls::undetermined(
+        &make(&dirs, bg, false).jacobian(&x0),
+        opts.rank_tolerance,
+    );
     if rank < 9 {
         return Err(CalibError::Degenerate {
             sensor: Sensor::Gyro,
@@ -654,10 +738,37 @@ pub fn calibrate(log: &ImuLog, opts: &CalibOptions) -> Result<CalibrationReport,
                 .to_string(),
         });
     }
-    let dof = (2 * n_tr).saturating_sub(9).max(1);
-    let gsol = nlls::solve(&gp, x0.clone(), dof).map_err(|reason| CalibError::NoConvergence {
+    // With the Earth rate the north angle α of the first pose is a 10th parameter; the
+    // cost is periodic in α, so the fit starts from four α and keeps the best.
+    let n_par = if gp.earth.is_some() { 10 } else { 9 };
+    let dof = (2 * n_tr).saturating_sub(n_par).max(1);
+    let starts: Vec<DVector<f64>> = if gp.earth.is_some() {
+        (0..4)
+            .map(|i| {
+                let mut x = DVector::zeros(10);
+                x.rows_mut(0, 9).copy_from(&x0);
+                x[9] = i as f64 * std::f64::consts::FRAC_PI_2;
+                x
+            })
+            .collect()
+    } else {
+        vec![x0.clone()]
+    };
+    let mut gsol: Option<nlls::Solution> = None;
+    let mut gerr = String::new();
+    for start in starts {
+        match nlls::solve(&gp, start, dof) {
+            Ok(sol) => {
+                if gsol.as_ref().is_none_or(|g| sol.rss < g.rss) {
+                    gsol = Some(sol);
+                }
+            }
+            Err(e) => gerr = e,
+        }
+    }
+    let gsol = gsol.ok_or(CalibError::NoConvergence {
         sensor: Sensor::Gyro,
-        reason,
+        reason: gerr,
     })?;
     let gyro_residuals = gp.angles(&gsol.x);
 
@@ -691,13 +802,29 @@ pub fn calibrate(log: &ImuLog, opts: &CalibOptions) -> Result<CalibrationReport,
                 .map(|s| (t * (s - b).component_mul(&k)).normalize())
                 .collect()
         };
-        let rp = make(&dirs_of(&xp), bg).residuals(&gsol.x);
-        let rm = make(&dirs_of(&xm), bg).residuals(&gsol.x);
+        let rp = make(&dirs_of(&xp), bg, true).residuals(&gsol.x);
+        let rm = make(&dirs_of(&xm), bg, true).residuals(&gsol.x);
         dr_dxa.set_column(c, &((rp - rm) / (2.0 * h)));
     }
     let sens = -(&gsol.jtj_inv * jg.transpose() * &dr_dxa);
-    let gyro_cov_si = &gsol.jtj_inv * gsol.s2() + &sens * &accel_cov_si * sens.transpose();
-    let gyro_before = rms(make(&raw_dirs, Vector3::zeros()).angles(&x0).into_iter());
+    let gyro_cov_full = &gsol.jtj_inv * gsol.s2() + &sens * &accel_cov_si * sens.transpose();
+    let gyro_cov_si = gyro_cov_full.view((0, 0), (9, 9)).into_owned();
+    // The bias: the initial-interval mean less the Earth rate there, b = m₀ − (T K)⁻¹ ω_ie^{b₀}
+    // (with the Earth rate), its σ the standard error of m₀ and the α uncertainty.
+    let (bg_out, bg_sd_out) = match (&gp.earth, (gyro_model(&gsol.x)).try_inverse()) {
+        (Some(e), Some(tk_inv)) => {
+            let alpha = gsol.x[9];
+            let b = bg - tk_inv * e.w0(alpha, &dirs[0]);
+            let db = -(tk_inv * (e.h2 * alpha.cos() - e.h1 * alpha.sin()) * e.horizontal);
+            let var_a = gyro_cov_full[(9, 9)].max(0.0);
+            let sd = Vector3::from_fn(|i, _| (bg_sd[i].powi(2) + db[i].powi(2) * var_a).sqrt());
+            (b, sd)
+        }
+        _ => (bg, bg_sd),
+    };
+    let gyro_before = rms(make(&raw_dirs, Vector3::zeros(), false)
+        .angles(&x0)
+        .into_iter());
 
     // To output units: K_raw = nominal K, b_raw = b / nominal.
     let da = DVector::from_vec(vec![
@@ -747,8 +874,8 @@ pub fn calibrate(log: &ImuLog, opts: &CalibOptions) -> Result<CalibrationReport,
     gyro.misalignment = tg;
     gyro.scale = Vector3::new(gsol.x[6], gsol.x[7], gsol.x[8]) * ng;
     gyro.scale_sigma = Vector3::from_fn(|i, _| sig(&gyro_cov, 6 + i));
-    gyro.bias = bg / ng;
-    gyro.bias_sigma = bg_sd / ng;
+    gyro.bias = bg_out / ng;
+    gyro.bias_sigma = bg_sd_out / ng;
     gyro.parameters = GYRO_PARAMS.iter().map(|s| s.to_string()).collect();
     gyro.correlation = corr(&nlls::correlation(&gyro_cov_si));
     gyro.residual_rms = rms(gyro_residuals.iter().copied());

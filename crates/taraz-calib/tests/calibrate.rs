@@ -95,12 +95,16 @@ fn consumer_imu_36_poses_recovered_within_tolerances() {
     assert!(rep.calibration.gyro.residual_rms_before > 20.0 * g_after);
 }
 
-/// Parameter NEES over 10 runs (new poses and noise each). The covariance is σ̂²(JᵀJ)⁻¹ with
-/// σ̂² from the residuals; two claims are checked: (a) its shape, with σ̂² replaced by the
-/// known white-noise variance: the mean NEES of 10 runs lies in the 99 % χ²(90)/10 band;
-/// (b) its scale: (m − 9)σ̂²/σ² ~ χ²(m − 9) per run, inside the 99.9 % band.
+/// Parameter NEES over 10 runs (new poses and noise each), with the covariance as reported.
+/// Accelerometer: the residuals are whitened by the noise measured within the static
+/// intervals (≈ 7900 samples, so effectively known): the NEES is χ²(9) per run and the
+/// mean of 10 runs lies in the χ²(90)/10 band (99 %); the fit's χ² is χ²(27) per run
+/// (99.9 % band) and the measured noise matches the simulated one (σ of its estimate
+/// 1/√(2·7900) ≈ 0.8 %: bound 4 %). Gyro: σ̂² from 2·35 − 10 = 60 residual dof, so the
+/// NEES follows 9·F(9, 60) (mean 9.31, variance 23.1): normal band of the 10-run mean at
+/// 99 %, ±2.576·√(23.1/10).
 #[test]
-fn parameter_nees_in_chi2_band() {
+fn parameter_nees_in_its_band() {
     let runs = 10;
     let (ta, tg) = support::truth();
     let (mut sum_a, mut sum_g) = (0.0, 0.0);
@@ -108,33 +112,76 @@ fn parameter_nees_in_chi2_band() {
         let seed = 500 + run as u64;
         let sim = support::simulate(support::schedule(36, 3.0, seed), seed);
         let rep = calibrate(&sim.log, &support::options()).expect("calibrates");
-        let s = support::spec().accel.white_sigma(sim.log.dt);
-        let nbar = rep
-            .intervals
-            .iter()
-            .map(|i| (i.end - i.first) as f64)
-            .sum::<f64>()
-            / rep.intervals.len() as f64;
-        let known = s * s / nbar;
-        let ratio = rep.accel_residual_variance / known;
-        let dof = rep.intervals.len() - 9;
-        let lo = taraz_filter::chi2_quantile(0.0005, dof as f64).unwrap() / dof as f64;
-        let hi = taraz_filter::chi2_quantile(0.9995, dof as f64).unwrap() / dof as f64;
+        let dof = rep.accel_dof as f64;
+        assert_eq!(rep.accel_dof, rep.intervals.len() - 9);
+        let lo = taraz_filter::chi2_quantile(0.0005, dof).unwrap();
+        let hi = taraz_filter::chi2_quantile(0.9995, dof).unwrap();
         assert!(
-            lo < ratio && ratio < hi,
-            "run {run}: σ̂²/σ² = {ratio} outside [{lo}, {hi}]"
+            lo < rep.accel_chi2 && rep.accel_chi2 < hi,
+            "run {run}: χ² {} outside [{lo}, {hi}]",
+            rep.accel_chi2
         );
+        let s = support::spec().accel.white_sigma(sim.log.dt);
+        for i in 0..3 {
+            let r = rep.accel_noise_sd[i] / s;
+            assert!((r - 1.0).abs() < 0.04, "run {run}: noise ratio {r}");
+        }
         let a = support::accel_vector(&rep.calibration.accel);
-        sum_a += support::nees(&a, &ta, &rep.accel_covariance) * ratio;
-        // Gyro: no closed-form σ (accelerometer directions + ARW + Earth rate), so the
-        // fitted σ̂ is the claim; dof = 2·35 − 9 = 61 makes its spread small.
+        sum_a += support::nees(&a, &ta, &rep.accel_covariance);
         let g = support::gyro_vector(&rep.calibration.gyro);
         sum_g += support::nees(&g, &tg, &rep.gyro_covariance);
     }
     let (lo, hi) = taraz_filter::nees_band(9, runs, 0.99).unwrap();
-    let (ma, mg) = (sum_a / runs as f64, sum_g / runs as f64);
+    let ma = sum_a / runs as f64;
     assert!(lo < ma && ma < hi, "accel NEES {ma} outside [{lo}, {hi}]");
-    assert!(lo < mg && mg < hi, "gyro NEES {mg} outside [{lo}, {hi}]");
+    let mg = sum_g / runs as f64;
+    let (mean, var) = (9.0 * 60.0 / 58.0, 23.1);
+    let half = 2.576 * (var / runs as f64).sqrt();
+    assert!(
+        (mg - mean).abs() < half,
+        "gyro NEES {mg} outside {mean} ± {half}"
+    );
+}
+
+/// A tactical gyro sees the Earth rate (15 °/h against a 1 °/h bias): without it in the
+/// model the fit is biased (the initial-interval bias holds pose 0's Earth rate, every
+/// other pose differs by up to 2Ω), with `latitude` given it is consistent.
+#[test]
+fn earth_rate_matters_for_a_tactical_gyro() {
+    let spec = support::spec_tactical();
+    let tg = support::gyro_truth(&spec);
+    let sim = support::simulate_spec(support::schedule(36, 3.0, 31), 31, spec.clone());
+    let with = calibrate(&sim.log, &support::options()).expect("calibrates");
+    let mut o = support::options();
+    o.latitude = None;
+    let without = calibrate(&sim.log, &o).expect("calibrates");
+    let gw = support::gyro_vector(&with.calibration.gyro);
+    let go = support::gyro_vector(&without.calibration.gyro);
+    // χ²(9) 99.9 % quantile 27.9 (σ̂ with 60 dof makes the tail slightly heavier).
+    let nw = support::nees(&gw, &tg, &with.gyro_covariance);
+    assert!(nw < 27.9, "with the Earth rate: NEES {nw}");
+    // Without it the residual is no longer at the noise level (measured 1.8e-4 against
+    // 4.8e-5 rad: the unmodelled Ω·(C_k − C_0) over ~2.3 s of integration per turn) and the
+    // estimate is off by many of the σ's the right model achieves (measured NEES ≈ 10³);
+    // its own σ̂ grows with the residual, which hides the bias from its own NEES.
+    let (rw, ro) = (
+        with.calibration.gyro.residual_rms,
+        without.calibration.gyro.residual_rms,
+    );
+    assert!(ro > 2.5 * rw, "residual without {ro:e} vs with {rw:e}");
+    let off = support::nees(&go, &tg, &with.gyro_covariance);
+    eprintln!("NEES with {nw:.1}; without, against the right covariance {off:.1}");
+    assert!(off > 100.0, "without the Earth rate: {off}");
+    // The bias: the Earth rate removed, within 5σ of the truth.
+    let eb = with.calibration.gyro.bias - spec.gyro.bias;
+    for i in 0..3 {
+        assert!(
+            eb[i].abs() < 5.0 * with.calibration.gyro.bias_sigma[i],
+            "bias {i}: error {} σ {}",
+            eb[i],
+            with.calibration.gyro.bias_sigma[i]
+        );
+    }
 }
 
 fn expect_degenerate(e: CalibError, sensor: Sensor, must: &[&str]) -> Vec<String> {

@@ -30,6 +30,31 @@ pub fn spec() -> ImuErrorSpec {
     }
 }
 
+/// A tactical-grade IMU for the Earth-rate test: gyro ARW 0.03 °/√h (1.8 °/h/√Hz), bias
+/// 1 °/h, 100 ppm scales, 0.1 mrad misalignments; accelerometer 25 µg/√Hz, 1 mg bias.
+pub fn spec_tactical() -> ImuErrorSpec {
+    let mut s = spec();
+    s.name = "tactical (test)".to_string();
+    s.accel.white = accel_density_ug_sqrt_hz(25.0);
+    s.accel.bias = Vector3::new(1.0, -1.0, 1.0) * MILLI_G;
+    s.gyro.white = taraz_imu::units::arw_deg_sqrt_h(0.03);
+    s.gyro.bias = Vector3::new(1.0, -1.0, 0.5) * taraz_imu::units::DEG_PER_H;
+    s.gyro.scale_factor = Vector3::new(-100e-6, 100e-6, 100e-6);
+    s.gyro.misalignment *= 0.1;
+    s
+}
+
+pub fn simulate_spec(schedule: PoseSchedule, seed: u64, spec: ImuErrorSpec) -> PoseRun {
+    PoseScenario::new(position(), schedule, RATE_HZ, spec, seed)
+        .run()
+        .expect("valid scenario")
+}
+
+/// True gyro parameters of `spec` in GYRO_PARAMS order.
+pub fn gyro_truth(spec: &ImuErrorSpec) -> [f64; 9] {
+    gyro_vector(&TriadCalibration::from_errors(&spec.gyro).expect("invertible"))
+}
+
 pub fn position() -> Geodetic {
     Geodetic::from_degrees(45.0, 10.0, 100.0)
 }
