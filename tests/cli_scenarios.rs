@@ -94,7 +94,10 @@ fn every_example_scenario_loads_and_simulates() {
         let dur = truth["duration_s"].as_f64().unwrap();
         assert_eq!(rows.len(), (dur * rate).round() as usize, "{name}");
         assert_eq!(truth["samples"].as_u64().unwrap() as usize, rows.len());
-        assert!(rows.iter().all(|r| r.iter().all(|v| v.is_finite())), "{name}");
+        assert!(
+            rows.iter().all(|r| r.iter().all(|v| v.is_finite())),
+            "{name}"
+        );
         assert_eq!(truth["poses"].is_array(), schedule, "{name}");
         n += 1;
     }
@@ -203,12 +206,19 @@ fn two_position_turn_is_180_degrees_about_the_vertical() {
     assert_eq!(poses.len(), 2);
     let h = |i: usize| poses[i]["heading_deg"].as_f64().unwrap();
     assert!((h(0) - 30.0).abs() < 1e-9);
-    assert!((h(1) - (-150.0)).abs() < 1e-9, "heading 210° = −150°: {}", h(1));
+    assert!(
+        (h(1) - (-150.0)).abs() < 1e-9,
+        "heading 210° = −150°: {}",
+        h(1)
+    );
     assert!((truth["duration_s"].as_f64().unwrap() - 620.0).abs() < 1e-9);
     // Tactical gyro, 0.03 °/√h: per-sample σ 8.7e-5 rad/s at 100 Hz; the turn integral's
     // errors: scale/misalignment of the tactical preset (≤ 300 ppm) × π, noise 1e-5 rad.
     let angles = check_schedule(&rows, &truth, 1e-3, &[], 1e-3, 1e-3);
-    assert!((angles[0] - std::f64::consts::PI).abs() < 5e-3, "{angles:?}");
+    assert!(
+        (angles[0] - std::f64::consts::PI).abs() < 5e-3,
+        "{angles:?}"
+    );
     // About the vertical: the integrated rotation is along gravity (the accelerometer
     // direction of pose 0) within the 0.8° roll / 0.5° pitch the poses share exactly.
     let dt = 0.01;
@@ -240,8 +250,8 @@ fn moored_ship_sways_by_the_file_amplitudes() {
     // θ_i = A_i sin(2πt/P_i + φ_i): the body rate is ≈ θ̇ (ω = J_r(θ)θ̇, the cross terms
     // ≤ |θ|·|θ̇|/2 ≈ 4 % of another axis's rate), RMS A·(2π/P)/√2 over the 600 s, which hold
     // 50, 40 and 20 whole periods. The Earth rate (≤ 7.3e-5 rad/s) is removed with the mean.
-    for (c, a_deg, p) in [(1, 3.0, 12.0), (2, 5.0, 15.0), (3, 2.0, 30.0)] {
-        let want = (a_deg as f64).to_radians() * 2.0 * std::f64::consts::PI / p / 2f64.sqrt();
+    for (c, a_deg, p) in [(1, 3.0f64, 12.0), (2, 5.0, 15.0), (3, 2.0, 30.0)] {
+        let want = a_deg.to_radians() * 2.0 * std::f64::consts::PI / p / 2f64.sqrt();
         let got = rms_ac(&rows, c);
         assert!(
             (got / want - 1.0).abs() < 0.05,
@@ -327,7 +337,10 @@ fn expect_field_error(dir: &Path, name: &str, toml: &str, must: &[&str]) {
     for m in must {
         assert!(err.contains(m), "{name}: {m:?} not in {err}");
     }
-    assert!(!dir.join(format!("{name}.csv")).exists(), "{name}: output left");
+    assert!(
+        !dir.join(format!("{name}.csv")).exists(),
+        "{name}: output left"
+    );
 }
 
 #[test]

@@ -1,6 +1,9 @@
-//! `taraz simulate --scenario FILE.toml -o LOG.csv`: a seeded static-IMU log from a TOML
-//! scenario (position, attitude, duration, rate, sensor errors or grade, disturbances,
-//! seed), written atomically so that no partial file is left on error.
+//! `taraz simulate --scenario FILE.toml -o LOG.csv`: a seeded IMU log from a TOML scenario
+//! (position, attitude, duration, rate, sensor errors or grade, sway/vibration, seed; or a
+//! `[schedule]` of static poses joined by smooth turns), written atomically so that no
+//! partial file is left on error. Every field is range-checked; an error names the field,
+//! the value and the accepted range (docs/calibration.md lists them, docs/cli.md the
+//! fields).
 //!
 //! Scenario file (all angles in degrees; see `examples/scenarios/*.toml`):
 //!
@@ -380,7 +383,13 @@ fn window(
     match (start, end) {
         (None, None) => Ok(None),
         (Some(start), Some(end)) => {
-            check(&format!("{what}.start_s"), start, 0.0, duration, " s (within duration_s)")?;
+            check(
+                &format!("{what}.start_s"),
+                start,
+                0.0,
+                duration,
+                " s (within duration_s)",
+            )?;
             check_pos(
                 &format!("{what}.end_s"),
                 end,
@@ -475,11 +484,17 @@ impl ScenarioFile {
         }
         one_of(
             ("errors.arw_deg_sqrt_h", e.arw_deg_sqrt_h),
-            ("errors.gyro_density_deg_s_sqrt_hz", e.gyro_density_deg_s_sqrt_hz),
+            (
+                "errors.gyro_density_deg_s_sqrt_hz",
+                e.gyro_density_deg_s_sqrt_hz,
+            ),
         )?;
         one_of(
             ("errors.vrw_m_s_sqrt_h", e.vrw_m_s_sqrt_h),
-            ("errors.accel_density_ug_sqrt_hz", e.accel_density_ug_sqrt_hz),
+            (
+                "errors.accel_density_ug_sqrt_hz",
+                e.accel_density_ug_sqrt_hz,
+            ),
         )?;
         one_of(
             ("errors.accel_bias_ug", e.accel_bias_ug),
@@ -490,14 +505,16 @@ impl ScenarioFile {
             ("errors.gyro_bias_deg_s", e.gyro_bias_deg_s),
         )?;
         if let Some(x) = e.arw_deg_sqrt_h {
-            spec = spec.with_arw_deg_sqrt_h(check("errors.arw_deg_sqrt_h", x, 0.0, 100.0, " °/√h")?);
+            spec =
+                spec.with_arw_deg_sqrt_h(check("errors.arw_deg_sqrt_h", x, 0.0, 100.0, " °/√h")?);
         }
         if let Some(x) = e.gyro_density_deg_s_sqrt_hz {
             let x = check("errors.gyro_density_deg_s_sqrt_hz", x, 0.0, 1.0, " °/s/√Hz")?;
             spec.gyro.white = units::gyro_density_deg_s_sqrt_hz(x);
         }
         if let Some(x) = e.vrw_m_s_sqrt_h {
-            spec = spec.with_vrw_m_s_sqrt_h(check("errors.vrw_m_s_sqrt_h", x, 0.0, 100.0, " m/s/√h")?);
+            spec =
+                spec.with_vrw_m_s_sqrt_h(check("errors.vrw_m_s_sqrt_h", x, 0.0, 100.0, " m/s/√h")?);
         }
         if let Some(x) = e.accel_density_ug_sqrt_hz {
             let x = check("errors.accel_density_ug_sqrt_hz", x, 0.0, 1e5, " µg/√Hz")?;
@@ -521,7 +538,8 @@ impl ScenarioFile {
             spec = spec.with_gyro_bias(Vector3::from(b) * DEG);
         }
         if let Some(s) = e.accel_bias_sigma_ug {
-            spec.accel.bias_sigma = check("errors.accel_bias_sigma_ug", s, 0.0, 1e6, " µg")? * MICRO_G;
+            spec.accel.bias_sigma =
+                check("errors.accel_bias_sigma_ug", s, 0.0, 1e6, " µg")? * MICRO_G;
         }
         if let Some(s) = e.gyro_bias_sigma_deg_h {
             spec.gyro.bias_sigma =
@@ -537,7 +555,13 @@ impl ScenarioFile {
                 Some(GaussMarkov::from_bias_instability(b * MICRO_G, tau));
         }
         if let Some(b) = e.gyro_bias_instability_deg_h {
-            let b = check("errors.gyro_bias_instability_deg_h", b, 0.0, 360_000.0, " °/h")?;
+            let b = check(
+                "errors.gyro_bias_instability_deg_h",
+                b,
+                0.0,
+                360_000.0,
+                " °/h",
+            )?;
             spec.gyro.bias_instability =
                 Some(GaussMarkov::from_bias_instability(b * DEG_PER_H, tau));
         }
@@ -617,12 +641,36 @@ impl ScenarioFile {
                 PoseSchedule::random(n, s.static_s, s.transition_s, self.seed)
             }
             (Some(p), None) => {
-                check("schedule.pose (count)", p.len() as f64, 1.0, 1000.0, " poses")?;
+                check(
+                    "schedule.pose (count)",
+                    p.len() as f64,
+                    1.0,
+                    1000.0,
+                    " poses",
+                )?;
                 let mut poses = Vec::with_capacity(p.len());
                 for (i, a) in p.iter().enumerate() {
-                    check(&format!("schedule.pose[{i}][0] (roll)"), a[0], -180.0, 180.0, "°")?;
-                    check(&format!("schedule.pose[{i}][1] (pitch)"), a[1], -90.0, 90.0, "°")?;
-                    check(&format!("schedule.pose[{i}][2] (yaw)"), a[2], -360.0, 360.0, "°")?;
+                    check(
+                        &format!("schedule.pose[{i}][0] (roll)"),
+                        a[0],
+                        -180.0,
+                        180.0,
+                        "°",
+                    )?;
+                    check(
+                        &format!("schedule.pose[{i}][1] (pitch)"),
+                        a[1],
+                        -90.0,
+                        90.0,
+                        "°",
+                    )?;
+                    check(
+                        &format!("schedule.pose[{i}][2] (yaw)"),
+                        a[2],
+                        -360.0,
+                        360.0,
+                        "°",
+                    )?;
                     poses.push(Attitude::from_euler(a[0] * DEG, a[1] * DEG, a[2] * DEG));
                 }
                 PoseSchedule::new(poses, s.static_s, s.transition_s)
@@ -632,7 +680,13 @@ impl ScenarioFile {
         for (i, w) in s.wobble.iter().enumerate() {
             let f = |n: &str| format!("schedule.wobble[{i}].{n}");
             let n = schedule.poses.len();
-            check(&f("pose"), w.pose as f64, 0.0, (n - 1) as f64, " (a pose index)")?;
+            check(
+                &f("pose"),
+                w.pose as f64,
+                0.0,
+                (n - 1) as f64,
+                " (a pose index)",
+            )?;
             check3(&f("axis"), &w.axis, -1e3, 1e3, "")?;
             if Vector3::from(w.axis).norm() == 0.0 {
                 return Err(CliError::usage(format!(
@@ -641,10 +695,22 @@ impl ScenarioFile {
                 )));
             }
             check(&f("amplitude_deg"), w.amplitude_deg, 0.0, 90.0, "°")?;
-            check(&f("period_s"), w.period_s, 2.0 * dt, 1e4, " s (at least 2 sample intervals)")?;
+            check(
+                &f("period_s"),
+                w.period_s,
+                2.0 * dt,
+                1e4,
+                " s (at least 2 sample intervals)",
+            )?;
             let len = if w.pose == 0 { initial } else { s.static_s };
             check(&f("start_s"), w.start_s, 0.0, len, " s (within the pose)")?;
-            check_pos(&f("duration_s"), w.duration_s, 0.0, len - w.start_s, " s (start_s + duration_s within the pose)")?;
+            check_pos(
+                &f("duration_s"),
+                w.duration_s,
+                0.0,
+                len - w.start_s,
+                " s (start_s + duration_s within the pose)",
+            )?;
             schedule = schedule.with_wobble(Wobble {
                 pose: w.pose,
                 axis: Vector3::from(w.axis),
@@ -714,11 +780,23 @@ impl ScenarioFile {
                 }
                 (Some(p), None) => {
                     check_pos3(&f("period_s"), &p, 0.0, 1e6, " s")?;
-                    check3(&f("period_s"), &p, 2.0 * dt, 1e6, " s (at least 2 sample intervals)")?;
+                    check3(
+                        &f("period_s"),
+                        &p,
+                        2.0 * dt,
+                        1e6,
+                        " s (at least 2 sample intervals)",
+                    )?;
                     p
                 }
                 (None, Some(fr)) => {
-                    check_pos3(&f("frequency_hz"), &fr, 0.0, 0.5 * self.rate_hz, " Hz (up to the Nyquist rate)")?;
+                    check_pos3(
+                        &f("frequency_hz"),
+                        &fr,
+                        0.0,
+                        0.5 * self.rate_hz,
+                        " Hz (up to the Nyquist rate)",
+                    )?;
                     fr.map(|x| 1.0 / x)
                 }
             };
@@ -735,8 +813,20 @@ impl ScenarioFile {
             let f = |n: &str| format!("vibration[{i}].{n}");
             check(&f("accel_rms_m_s2"), v.accel_rms_m_s2, 0.0, 100.0, " m/s²")?;
             check(&f("gyro_rms_deg_s"), v.gyro_rms_deg_s, 0.0, 100.0, " °/s")?;
-            check_pos(&f("f_low_hz"), v.f_low_hz, 0.0, 0.5 * self.rate_hz, " Hz (up to the Nyquist rate)")?;
-            check(&f("f_high_hz"), v.f_high_hz, v.f_low_hz, 0.5 * self.rate_hz, " Hz (from f_low_hz to the Nyquist rate)")?;
+            check_pos(
+                &f("f_low_hz"),
+                v.f_low_hz,
+                0.0,
+                0.5 * self.rate_hz,
+                " Hz (up to the Nyquist rate)",
+            )?;
+            check(
+                &f("f_high_hz"),
+                v.f_high_hz,
+                v.f_low_hz,
+                0.5 * self.rate_hz,
+                " Hz (from f_low_hz to the Nyquist rate)",
+            )?;
             let mut vib = Vibration::new(
                 v.accel_rms_m_s2,
                 v.gyro_rms_deg_s * DEG,

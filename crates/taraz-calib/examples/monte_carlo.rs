@@ -115,12 +115,12 @@ fn main() {
     let n = na.len() as f64;
     let mean = |v: &[f64]| v.iter().sum::<f64>() / v.len() as f64;
     let (lo, hi) = taraz_filter::nees_band(9, na.len(), 0.95).expect("valid band");
-    // Gyro: σ̂² from 2(m − 1) − 9 residual dof, so 9·F(9, ν) (mean 9ν/(ν − 2)); band of the
-    // mean of n runs by the normal approximation (variance of F below).
-    let nu = (2 * (poses - 1) - 9) as f64;
-    let f_var = |d1: f64, d2: f64| {
-        2.0 * d2 * d2 * (d1 + d2 - 2.0) / (d1 * (d2 - 2.0).powi(2) * (d2 - 4.0))
-    };
+    // Gyro: σ̂² from 2(m − 1) − 10 residual dof (9 parameters and the north angle of the
+    // Earth rate), so 9·F(9, ν) (mean 9ν/(ν − 2)); band of the mean of n runs by the normal
+    // approximation (variance of F below).
+    let nu = (2 * (poses - 1) - 10) as f64;
+    let f_var =
+        |d1: f64, d2: f64| 2.0 * d2 * d2 * (d1 + d2 - 2.0) / (d1 * (d2 - 2.0).powi(2) * (d2 - 4.0));
     let g_mean = 9.0 * nu / (nu - 2.0);
     let g_half = 1.96 * 9.0 * (f_var(9.0, nu) / n).sqrt();
     println!(

@@ -722,10 +722,8 @@ pub fn calibrate(log: &ImuLog, opts: &CalibOptions) -> Result<CalibrationReport,
     let gp = make(&dirs, bg, true);
     let n_tr = gp.transitions.len();
     let x0 = DVector::from_vec(vec![0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 1.0, 1.0, 1.0]);
-    let (rank, und) = nlls::undetermined(
-        &make(&dirs, bg, false).jacobian(&x0),
-        opts.rank_tolerance,
-    );
+    let (rank, und) =
+        nlls::undetermined(&make(&dirs, bg, false).jacobian(&x0), opts.rank_tolerance);
     if rank < 9 {
         return Err(CalibError::Degenerate {
             sensor: Sensor::Gyro,

@@ -14,7 +14,8 @@
 //! - accelerometer a = T K (f̃ − b): T upper unit-triangular (3 misalignments), K diagonal
 //!   (3 scales), b (3 biases);
 //! - gyro ω = T_g K_g (ω̃ − b_g): T_g unit-diagonal (6 misalignments), K_g diagonal
-//!   (3 scales), b_g the mean of the initial static interval.
+//!   (3 scales), b_g the mean of the initial static interval (less the Earth rate when the
+//!   latitude is known: [`CalibOptions::latitude`]).
 //!
 //! The sign of b follows taraz's sensor model measured = true + bias + noise (Tedaldi et
 //! al. write a = T K (s + b), i.e. their b is −b). See [`TriadCalibration`] for the relation

@@ -51,10 +51,15 @@ fn check_parameters(cal: &Calibration, rep: &taraz_calib::CalibrationReport) {
             "gyro {i}: σ {sigma:e} vs tolerance {tol:e}"
         );
     }
-    // Gyro bias: mean of the ~9 s initial interval, σ = 0.0028°/s/√Hz/√9 s ≈ 1e-3 °/s, plus
-    // the Earth rate (≤ 0.004 °/s) the mean also contains: 0.01 °/s is > 5σ + Earth rate.
+    // Gyro bias: mean of the ~9 s initial interval less the modelled Earth rate there,
+    // σ = 0.0028°/s/√Hz/√9 s ≈ 1e-3 °/s per axis (plus the north angle's part): the norm of
+    // three such errors stays below 0.005 °/s (≈ 3× its RMS of 1.7e-3).
     let bg = cal.gyro.bias - support::spec().gyro.bias;
-    assert!(bg.norm() < 0.01 * DEG, "gyro bias error {:?} °/s", bg / DEG);
+    assert!(
+        bg.norm() < 0.005 * DEG,
+        "gyro bias error {:?} °/s",
+        bg / DEG
+    );
 }
 
 /// Expected accelerometer residual RMS from white noise alone: the residual of interval j
@@ -87,11 +92,10 @@ fn consumer_imu_36_poses_recovered_within_tolerances() {
     assert!(rep.calibration.accel.residual_rms_before > 50.0 * noise);
     // Gyro: the angle residual budget per turn (RMS over the two axes ⊥ gravity):
     // accelerometer directions at both ends √2·√2·(σ_mean/g) ≈ 0.9e-4 rad; ARW
-    // 4.9e-5 rad/√s over ~2.2 s ≈ 1.0e-4; the Earth rate, which the initial-interval bias
-    // holds for pose 0 only, mismatched by up to 2·7.3e-5 rad/s over 2.2 s, ≈ 1.5e-4 RMS;
-    // bias noise 1.7e-5 rad/s × 2.2 s ≈ 0.4e-4. In quadrature ≈ 2.1e-4 rad: bound 2×.
+    // 4.9e-5 rad/√s over ~2.2 s ≈ 1.0e-4; bias noise 1.7e-5 rad/s × 2.2 s ≈ 0.4e-4 (the
+    // Earth rate is modelled). In quadrature ≈ 1.4e-4 rad: bound 2×.
     let g_after = rep.calibration.gyro.residual_rms;
-    assert!(g_after < 4.2e-4, "gyro residual {g_after:e} rad");
+    assert!(g_after < 2.8e-4, "gyro residual {g_after:e} rad");
     assert!(rep.calibration.gyro.residual_rms_before > 20.0 * g_after);
 }
 
@@ -100,14 +104,14 @@ fn consumer_imu_36_poses_recovered_within_tolerances() {
 /// intervals (≈ 7900 samples, so effectively known): the NEES is χ²(9) per run and the
 /// mean of 10 runs lies in the χ²(90)/10 band (99 %); the fit's χ² is χ²(27) per run
 /// (99.9 % band) and the measured noise matches the simulated one (σ of its estimate
-/// 1/√(2·7900) ≈ 0.8 %: bound 4 %). Gyro: σ̂² from 2·35 − 10 = 60 residual dof, so the
+/// 1/√(2·7900) ≈ 0.8 %: bound 4 %), and the χ² summed over the runs lies in its band. Gyro: σ̂² from 2·35 − 10 = 60 residual dof, so the
 /// NEES follows 9·F(9, 60) (mean 9.31, variance 23.1): normal band of the 10-run mean at
 /// 99 %, ±2.576·√(23.1/10).
 #[test]
 fn parameter_nees_in_its_band() {
     let runs = 10;
     let (ta, tg) = support::truth();
-    let (mut sum_a, mut sum_g) = (0.0, 0.0);
+    let (mut sum_a, mut sum_g, mut sum_chi2, mut sum_dof) = (0.0, 0.0, 0.0, 0.0);
     for run in 0..runs {
         let seed = 500 + run as u64;
         let sim = support::simulate(support::schedule(36, 3.0, seed), seed);
@@ -121,6 +125,8 @@ fn parameter_nees_in_its_band() {
             "run {run}: χ² {} outside [{lo}, {hi}]",
             rep.accel_chi2
         );
+        sum_chi2 += rep.accel_chi2;
+        sum_dof += dof;
         let s = support::spec().accel.white_sigma(sim.log.dt);
         for i in 0..3 {
             let r = rep.accel_noise_sd[i] / s;
@@ -131,6 +137,14 @@ fn parameter_nees_in_its_band() {
         let g = support::gyro_vector(&rep.calibration.gyro);
         sum_g += support::nees(&g, &tg, &rep.gyro_covariance);
     }
+    // The fit χ² summed over the runs is χ²(Σ dof) (≈ 270): its 99 % band is ±20 %, so a
+    // noise model off by 25 % in variance fails here even where the NEES band cannot tell.
+    let lo = taraz_filter::chi2_quantile(0.005, sum_dof).unwrap();
+    let hi = taraz_filter::chi2_quantile(0.995, sum_dof).unwrap();
+    assert!(
+        lo < sum_chi2 && sum_chi2 < hi,
+        "Σχ² {sum_chi2} outside [{lo}, {hi}] for {sum_dof} dof"
+    );
     let (lo, hi) = taraz_filter::nees_band(9, runs, 0.99).unwrap();
     let ma = sum_a / runs as f64;
     assert!(lo < ma && ma < hi, "accel NEES {ma} outside [{lo}, {hi}]");
