@@ -28,6 +28,7 @@ use crate::coarse::bias_attitude_jacobian;
 use crate::config::{AlignConfig, BiasCovModel, Mode};
 use crate::driver::{block3, cap_at_pi, measure, FineAligner, FineModel, FineState, Monitor};
 use crate::error::AlignError;
+use crate::report::HEADING_SIGMA_LIMIT;
 use crate::traditional::{attitude_of, rest_point};
 
 /// 6-state model of eq. 25 plus 3 constant reference-error states (coupled in the known
@@ -112,6 +113,9 @@ pub struct ProposedModel {
     c_step1: Matrix3<f64>,
     bias_jacobian: SMatrix<f64, 3, 6>,
     start_noise: Matrix3<f64>,
+    /// Unknown mode, start heading σ above [`HEADING_SIGMA_LIMIT`]: the north gyro bias is
+    /// not read from step 1 (see `bias_estimate`).
+    heading_unobservable: bool,
 }
 
 impl ProposedAligner {
@@ -125,11 +129,19 @@ impl ProposedAligner {
     /// the bias-driven part of the start error (added back to the attitude covariance at
     /// the end, see `unobservable_attitude_cov`); step 2 starts with the start's
     /// white-noise covariance only (counting the bias part there too would count it twice),
-    /// and the reported attitude covariance is the start's (see `attitude`).
+    /// and the reported attitude is the start's, with its covariance (see `attitude`).
     pub fn from_start(cfg: &AlignConfig, start: &Start) -> Result<Self, AlignError> {
         cfg.validate()?;
         let c_b_n = &start.c_b_n;
         let attitude = attitude_of(c_b_n)?;
+        let bias_jacobian = bias_attitude_jacobian(cfg, c_b_n);
+        let prior_sigma = cfg.bias_prior_sigma();
+        let start_cov = bias_jacobian
+            * Matrix6::from_diagonal(&prior_sigma.map(|s| s * s))
+            * bias_jacobian.transpose()
+            + start.noise_cov;
+        let heading_unobservable = matches!(cfg.mode, Mode::UnknownAttitude)
+            && start_cov[(2, 2)].max(0.0).sqrt() > HEADING_SIGMA_LIMIT;
         let site = FixedSite::new(&cfg.earth, &cfg.position);
         let mut p = SMatrix::<f64, 9, 9>::zeros();
         let sins = Sins6::new(cfg.earth, cfg.noise, rest_point(cfg, c_b_n));
@@ -187,10 +199,11 @@ impl ProposedAligner {
             cov_model: cfg.bias_cov_model,
             vrw: cfg.noise.accel_vrw(),
             arw: cfg.noise.gyro_arw(),
-            prior_sigma: cfg.bias_prior_sigma(),
+            prior_sigma,
             c_step1: *c_b_n,
-            bias_jacobian: bias_attitude_jacobian(cfg, c_b_n),
+            bias_jacobian,
             start_noise: start.noise_cov,
+            heading_unobservable,
         };
         let nominal = AugmentedNominal::new(AttitudeNominal {
             v_n: Vector3::zeros(),
@@ -249,19 +262,45 @@ impl ProposedModel {
                 // Posterior = prior fused with step 1's information on the observable
                 // nav components (a_D, g_N, g_D) only, in information form, so it can
                 // never exceed the prior: Λ = P₀⁻¹ + Rᵀ Λ₁ R.
+                // With the start heading σ above HEADING_SIGMA_LIMIT the nav north axis is
+                // not known in the body: g_N (rotated into the body by the heading error,
+                // a δψ·b_g term the linear model lacks) is not read either.
                 let rot = self.nav_rotation();
                 let cn = rot * cov * rot.transpose();
-                let obs = [2usize, 3, 5];
-                let sub = Matrix3::from_fn(|i, j| cn[(obs[i], obs[j])]);
-                let info_prior = Matrix6::from_diagonal(
+                let obs: &[usize] = if self.heading_unobservable {
+                    &[2, 5]
+                } else {
+                    &[2, 3, 5]
+                };
+                let k = obs.len();
+                let sub = nalgebra::DMatrix::from_fn(k, k, |i, j| cn[(obs[i], obs[j])]);
+                let mut info_prior = Matrix6::from_diagonal(
                     &self
                         .prior_sigma
                         .map(|s| 1.0 / (s * s).max(f64::MIN_POSITIVE)),
                 );
+                if self.heading_unobservable {
+                    // The coarse heading puts the mean horizontal gyro output on north, so
+                    // the nav-horizontal gyro-bias error is Ω cos L (cos δψ − 1, sin δψ):
+                    // second moments 1.5 and 0.5 (Ω cos L)² for a uniform δψ, below the
+                    // prior. They set what leaks into the vertical body axis through the
+                    // tilt (the prior there made its σ 2-20× too large).
+                    let wh = self.site.w_ie_n[0].abs();
+                    let mut lam = Matrix6::zeros();
+                    for i in 0..6 {
+                        lam[(i, i)] = info_prior[(i, i)];
+                    }
+                    for (i, m) in [(3, 1.5), (4, 0.5)] {
+                        let v = (m * wh * wh).min(self.prior_sigma[i] * self.prior_sigma[i]);
+                        lam[(i, i)] = 1.0 / v.max(f64::MIN_POSITIVE);
+                    }
+                    let rot = self.nav_rotation();
+                    info_prior = rot.transpose() * lam * rot;
+                }
                 let fused = sub.try_inverse().and_then(|li| {
                     let mut ln = Matrix6::zeros();
-                    for i in 0..3 {
-                        for j in 0..3 {
+                    for i in 0..k {
+                        for j in 0..k {
                             ln[(obs[i], obs[j])] = li[(i, j)];
                         }
                     }
@@ -272,6 +311,19 @@ impl ProposedModel {
                     // singular step-1 covariance: the prior alone is the posterior
                     None => Matrix6::from_diagonal(&self.prior_sigma.map(|s| s * s)),
                 };
+                if self.heading_unobservable {
+                    // which body axis is north is not known: the horizontal body gyro
+                    // biases (those not mostly vertical) are reported at their prior
+                    for i in 3..6 {
+                        if self.c_step1[(2, i - 3)].abs() < std::f64::consts::FRAC_1_SQRT_2 {
+                            for j in 0..6 {
+                                cov[(i, j)] = 0.0;
+                                cov[(j, i)] = 0.0;
+                            }
+                            cov[(i, i)] = self.prior_sigma[i] * self.prior_sigma[i];
+                        }
+                    }
+                }
             }
         }
         (mean, cov)
@@ -358,16 +410,22 @@ impl FineModel<9, 6> for ProposedModel {
         state: &FineState<ProposedNominal, 9>,
         bias_cov: &Matrix6<f64>,
     ) -> (Matrix3<f64>, Matrix3<f64>) {
-        let mut cov = block3(&state.error.cov(), 3);
         if self.reference.is_none() {
             // Unknown mode: step 1's means come from the start attitude, so the compensated
             // data agree with it exactly and step 2's apparent levelling and gyrocompassing
-            // carry no information (its model lacks the bias that b̄ absorbed): the
-            // attitude error is the start's, white-noise part plus bias-driven part.
-            cov = self.start_noise + self.unobservable_attitude_cov(bias_cov);
+            // carry no information (its model lacks the bias that b̄ absorbed); it only
+            // adds the noise of its own fit (field grid, navigation tight: heading error
+            // RMS 0.056° against the start's 0.049°, level NEES 2.8 on 2 dof). The start
+            // attitude is reported, with its covariance: white-noise part plus bias-driven
+            // part.
+            let mut cov = self.start_noise + self.unobservable_attitude_cov(bias_cov);
             // a heading σ beyond π means "unknown": cap it there
             cap_at_pi(&mut cov, 2);
+            return (self.c_step1, cov);
         }
-        (state.nominal.inner.attitude.c_b_n(), cov)
+        (
+            state.nominal.inner.attitude.c_b_n(),
+            block3(&state.error.cov(), 3),
+        )
     }
 }

@@ -34,6 +34,7 @@ use crate::coarse::bias_attitude_jacobian;
 use crate::config::{AlignConfig, Mode};
 use crate::driver::{block3, cap_sigma, measure, FineAligner, FineModel, FineState, Monitor};
 use crate::error::AlignError;
+use crate::report::HEADING_SIGMA_LIMIT;
 
 /// 15-state model plus 3 constant reference-error states.
 pub type TraditionalProcess = Augmented<Sins15, 15, 12, 3, 18>;
@@ -53,6 +54,10 @@ pub struct TraditionalModel {
     moving: bool,
     method: Method,
     g_n: Vector3<f64>,
+    /// Unknown mode with a start heading σ above [`HEADING_SIGMA_LIMIT`]: the start's
+    /// heading variance, rad² (reported as is; see [`TraditionalAligner::from_start`]).
+    heading_unobservable: Option<f64>,
+    gyro_prior: f64,
 }
 
 /// Factor on the start's white-noise σ in the traditional aligner's prior (see
@@ -117,6 +122,17 @@ impl TraditionalAligner {
     /// the white-noise part is inflated (κ = 10, [`START_NOISE_INFLATION`]): the data are
     /// not counted twice (posterior ≥ 0.995 of the data-only σ; with κ = 1 the heading σ
     /// came out at floor/√2), while the EKF stays in its small-angle domain.
+    ///
+    /// When the start's heading σ (√(J P_b Jᵀ + N)_DD) exceeds [`HEADING_SIGMA_LIMIT`],
+    /// the linearisation does not hold: the neglected second-order terms of the heading
+    /// error, δψ²/2·Ω cos L (cos δψ ≈ 1) and δψ·β_g (the bias rotated by the heading error,
+    /// β_g ≈ δψ·Ω cos L at the coarse start), are ≈ 1.5 δψ of the first-order δψ·Ω cos L,
+    /// over 25 % at 1σ. The EKF still runs (its level and vertical biases stay honest), but
+    /// the heading is reported with the start's σ (capped at π) and the gyro biases at
+    /// their prior, i.e. unobservable — the heading as the coarse and proposed methods
+    /// report it; the vertical gyro bias goes too (the wrong-heading EKF corrupts it). Measured (docs/paper-reproduction.md, field grid): heading NEES
+    /// 19-95 and bias NEES up to 10⁷ on industrial MEMS, horizontal gyro-bias NEES 90-200 at
+    /// σ_ψ ≈ 46° before; in band at σ_ψ ≤ 4.8°.
     pub fn from_start(cfg: &AlignConfig, start: &Start) -> Result<Self, AlignError> {
         cfg.validate()?;
         let initial = &start.c_b_n;
@@ -133,6 +149,7 @@ impl TraditionalAligner {
             p[(9 + i, 9 + i)] = cfg.priors.accel_bias.powi(2);
             p[(12 + i, 12 + i)] = cfg.priors.gyro_bias.powi(2);
         }
+        let mut heading_unobservable = None;
         let reference = match &cfg.mode {
             Mode::KnownAttitude { reference, sigma } => {
                 // the nominal starts at the reference, so ε₀ = ν exactly.
@@ -153,6 +170,10 @@ impl TraditionalAligner {
                 let pee = j * pb * j.transpose()
                     + start.noise_cov * (START_NOISE_INFLATION * START_NOISE_INFLATION);
                 let peb = j * pb;
+                let heading_var = (j * pb * j.transpose() + start.noise_cov)[(2, 2)];
+                if heading_var.max(0.0).sqrt() > HEADING_SIGMA_LIMIT {
+                    heading_unobservable = Some(heading_var);
+                }
                 p.fixed_view_mut::<3, 3>(6, 6).copy_from(&pee);
                 p.fixed_view_mut::<3, 6>(6, 9).copy_from(&peb);
                 p.fixed_view_mut::<6, 3>(9, 6).copy_from(&peb.transpose());
@@ -175,6 +196,8 @@ impl TraditionalAligner {
             moving: false,
             method: Method::Traditional,
             g_n: cfg.earth.gravity_n(&cfg.position),
+            heading_unobservable,
+            gyro_prior: cfg.priors.gyro_bias,
         };
         let nominal =
             AugmentedNominal::new(SinsNominal::new(NavState::at_rest(cfg.position, attitude)));
@@ -253,7 +276,27 @@ impl FineModel<18, 0> for TraditionalModel {
         let x = state.error.mean();
         let (a, g) = (n.accel_bias, n.gyro_bias);
         let b = Vector6::new(a[0], a[1], a[2], g[0], g[1], g[2]) + x.fixed_rows::<6>(9);
-        (b, state.error.cov().fixed_view::<6, 6>(9, 9).into_owned())
+        let mut cov = state.error.cov().fixed_view::<6, 6>(9, 9).into_owned();
+        if self.heading_unobservable.is_some() {
+            // heading not small: the gyro biases are at their prior, uncorrelated with the
+            // rest (see `from_start`): the horizontal ones are rotated by the unknown
+            // heading, and the vertical one is corrupted through the wrong-heading
+            // linearisation (field grid, industrial MEMS: its NEES 2.5 to 10⁶)
+            let c = n.nav.attitude.c_b_n();
+            let mut rot = Matrix6::zeros();
+            rot.fixed_view_mut::<3, 3>(0, 0).copy_from(&c);
+            rot.fixed_view_mut::<3, 3>(3, 3).copy_from(&c);
+            let mut cn = rot * cov * rot.transpose();
+            for i in [3, 4, 5] {
+                for j in 0..6 {
+                    cn[(i, j)] = 0.0;
+                    cn[(j, i)] = 0.0;
+                }
+                cn[(i, i)] = self.gyro_prior * self.gyro_prior;
+            }
+            cov = taraz_filter::symmetrize(&(rot.transpose() * cn * rot));
+        }
+        (b, cov)
     }
 
     fn attitude(
@@ -261,10 +304,16 @@ impl FineModel<18, 0> for TraditionalModel {
         state: &FineState<TraditionalNominal, 18>,
         _bias_cov: &Matrix6<f64>,
     ) -> (Matrix3<f64>, Matrix3<f64>) {
-        (
-            state.nominal.inner.nav.attitude.c_b_n(),
-            block3(&state.error.cov(), 6),
-        )
+        let mut cov = block3(&state.error.cov(), 6);
+        if let Some(var) = self.heading_unobservable {
+            // the start's heading σ, capped at π (≥ 90° reads "unknown"), uncorrelated
+            for j in 0..3 {
+                cov[(2, j)] = 0.0;
+                cov[(j, 2)] = 0.0;
+            }
+            cov[(2, 2)] = var.min(std::f64::consts::PI * std::f64::consts::PI);
+        }
+        (state.nominal.inner.nav.attitude.c_b_n(), cov)
     }
 }
 

@@ -106,15 +106,21 @@ fn grid(cells: &[(Grade, PriorLevel)], durations: &[f64], methods: &[&str]) -> V
 }
 
 /// The cells where the three static methods are honest today: navigation and tactical
-/// grades with gyro priors well below the horizontal Earth rate, 120 s and 600 s.
+/// grades at every prior (σ_ψ from 0.02° to 46°; above `HEADING_SIGMA_LIMIT` the fine
+/// methods report the heading and the horizontal gyro biases unobservable), industrial
+/// MEMS at the tight and default priors (heading uniform), 120 s and 600 s.
 #[test]
 fn field_grid_nees_inside_band() {
     use PriorLevel::*;
     let cells = [
+        (Grade::Navigation, Tight),
         (Grade::Navigation, Default),
         (Grade::Navigation, Loose),
         (Grade::Tactical, Tight),
         (Grade::Tactical, Default),
+        (Grade::Tactical, Loose),
+        (Grade::IndustrialMems, Tight),
+        (Grade::IndustrialMems, Default),
     ];
     let bad = grid(
         &cells,
@@ -151,21 +157,14 @@ fn field_grid_coarse_everywhere() {
 }
 
 /// The cells outside their band today (docs/paper-reproduction.md, field-mode grid, has
-/// the numbers and causes): the proposed level σ at a tight navigation-grade prior
-/// (misses step 2's gyro-driven tilt), the fine methods' horizontal gyro biases when σ_ψ
-/// is tens of degrees (the linearised covariance lacks δψ·b_g), the traditional heading
-/// on industrial MEMS (σ 14-17° for a heading that is uniform). Run with `--ignored`.
+/// the numbers and causes): industrial MEMS at the loose prior (7200 °/h, 160 mg: tilts
+/// of ~9°), where the vertical accelerometer bias is flagged observable in about half the
+/// runs with a σ 2-5× too large (NEES 0.17-0.33) and the traditional EKF diverges in 1-2
+/// of 60 runs. Run with `--ignored`.
 #[test]
-#[ignore = "known σ bugs in taraz-align (traditional.rs/proposed.rs), see docs/paper-reproduction.md"]
+#[ignore = "known σ issues in taraz-align at a 7200 °/h prior, see docs/paper-reproduction.md"]
 fn field_grid_known_failures() {
-    use PriorLevel::*;
-    let cells = [
-        (Grade::Navigation, Tight),
-        (Grade::Tactical, Loose),
-        (Grade::IndustrialMems, Tight),
-        (Grade::IndustrialMems, Default),
-        (Grade::IndustrialMems, Loose),
-    ];
+    let cells = [(Grade::IndustrialMems, PriorLevel::Loose)];
     let bad = grid(&cells, &[120.0, 600.0], &["traditional", "proposed"]);
     assert!(bad.is_empty(), "{}", bad.join("\n"));
 }
