@@ -245,6 +245,17 @@ pub fn bias_attitude_jacobian(
     jn * rot
 }
 
+/// Variance (m²/s⁴) of the second-order error of a vertical accelerometer bias read at
+/// rest against an analytic level: a tilt error δθ (per axis σ_ba/g, the horizontal
+/// accelerometer bias absorbed) leaves g(1 − cos δθ) ≈ g|δθ|²/2 along the vertical, with
+/// second moment 2 g² (σ_ba/g)⁴ = 2 σ_ba⁴/g². The linear covariance carries it only
+/// through the estimated tilt, which can be zero (field grid, industrial MEMS at 16 mg:
+/// run NEES up to 10³).
+pub(crate) fn vertical_accel_second_order_var(cfg: &AlignConfig) -> f64 {
+    let g = cfg.earth.gravity(cfg.position.lat, cfg.position.height);
+    2.0 * cfg.priors.accel_bias.powi(4) / (g * g)
+}
+
 /// 1σ of `[ε_N, ε_E, ε_D]` (rad) of an analytic (coarse) attitude from `duration` seconds
 /// at rest: the level cannot be told from a horizontal accelerometer bias, nor the heading
 /// from the east gyro bias, and both carry the white-noise floor:

@@ -24,7 +24,7 @@ use taraz_sins::{
 };
 
 use crate::aligner::{Method, Start};
-use crate::coarse::bias_attitude_jacobian;
+use crate::coarse::{bias_attitude_jacobian, vertical_accel_second_order_var};
 use crate::config::{AlignConfig, BiasCovModel, Mode};
 use crate::driver::{block3, cap_at_pi, measure, FineAligner, FineModel, FineState, Monitor};
 use crate::error::AlignError;
@@ -116,6 +116,8 @@ pub struct ProposedModel {
     /// Unknown mode, start heading σ above [`HEADING_SIGMA_LIMIT`]: the north gyro bias is
     /// not read from step 1 (see `bias_estimate`).
     heading_unobservable: bool,
+    /// Unknown mode: [`vertical_accel_second_order_var`], m²/s⁴.
+    vertical_accel_var: f64,
 }
 
 impl ProposedAligner {
@@ -204,6 +206,7 @@ impl ProposedAligner {
             bias_jacobian,
             start_noise: start.noise_cov,
             heading_unobservable,
+            vertical_accel_var: vertical_accel_second_order_var(cfg),
         };
         let nominal = AugmentedNominal::new(AttitudeNominal {
             v_n: Vector3::zeros(),
@@ -311,6 +314,11 @@ impl ProposedModel {
                     // singular step-1 covariance: the prior alone is the posterior
                     None => Matrix6::from_diagonal(&self.prior_sigma.map(|s| s * s)),
                 };
+                // the second-order level error along the vertical (nav D accel)
+                let rot = self.nav_rotation();
+                let mut d = Matrix6::zeros();
+                d[(2, 2)] = self.vertical_accel_var;
+                cov += rot.transpose() * d * rot;
                 if self.heading_unobservable {
                     // which body axis is north is not known: the horizontal body gyro
                     // biases (those not mostly vertical) are reported at their prior

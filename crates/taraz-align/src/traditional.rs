@@ -30,7 +30,7 @@ use taraz_sins::{
 };
 
 use crate::aligner::{Method, Start};
-use crate::coarse::bias_attitude_jacobian;
+use crate::coarse::{bias_attitude_jacobian, vertical_accel_second_order_var};
 use crate::config::{AlignConfig, Mode};
 use crate::driver::{block3, cap_sigma, measure, FineAligner, FineModel, FineState, Monitor};
 use crate::error::AlignError;
@@ -58,6 +58,8 @@ pub struct TraditionalModel {
     /// heading variance, rad² (reported as is; see [`TraditionalAligner::from_start`]).
     heading_unobservable: Option<f64>,
     gyro_prior: f64,
+    /// Unknown mode: [`vertical_accel_second_order_var`], m²/s⁴ (0 with a reference).
+    vertical_accel_var: f64,
 }
 
 /// Factor on the start's white-noise σ in the traditional aligner's prior (see
@@ -198,6 +200,11 @@ impl TraditionalAligner {
             g_n: cfg.earth.gravity_n(&cfg.position),
             heading_unobservable,
             gyro_prior: cfg.priors.gyro_bias,
+            vertical_accel_var: if reference.is_none() {
+                vertical_accel_second_order_var(cfg)
+            } else {
+                0.0
+            },
         };
         let nominal =
             AugmentedNominal::new(SinsNominal::new(NavState::at_rest(cfg.position, attitude)));
@@ -277,6 +284,13 @@ impl FineModel<18, 0> for TraditionalModel {
         let (a, g) = (n.accel_bias, n.gyro_bias);
         let b = Vector6::new(a[0], a[1], a[2], g[0], g[1], g[2]) + x.fixed_rows::<6>(9);
         let mut cov = state.error.cov().fixed_view::<6, 6>(9, 9).into_owned();
+        if self.vertical_accel_var > 0.0 {
+            // the second-order level error along the vertical (nav D accel)
+            let c = n.nav.attitude.c_b_n();
+            let v = c.row(2).transpose();
+            let mut a = cov.fixed_view_mut::<3, 3>(0, 0);
+            a += v * v.transpose() * self.vertical_accel_var;
+        }
         if self.heading_unobservable.is_some() {
             // heading not small: the gyro biases are at their prior, uncorrelated with the
             // rest (see `from_start`): the horizontal ones are rotated by the unknown

@@ -130,6 +130,71 @@ fn field_grid_nees_inside_band() {
     assert!(bad.is_empty(), "{}", bad.join("\n"));
 }
 
+/// Proposed method at small σ (navigation and tactical, tight prior): its step 2 moves
+/// the nominal attitude without information in the unknown mode, so the attitude it
+/// reports must be the start's (the step-2 attitude gave level NEES 2.8-2.9 on 2 dof,
+/// joint 3.4-4.1 on 3, with the start's covariance). 200 runs per cell: the grid test's
+/// Bonferroni band at 60 runs is too wide to see a 30 % excess.
+#[test]
+fn proposed_small_sigma_attitude_in_band() {
+    let level = level_for(2 * 3);
+    let mut bad = Vec::new();
+    for g in [Grade::Navigation, Grade::Tactical] {
+        let st = field_cell(cell(g, PriorLevel::Tight, 120.0), 200, 1, level).unwrap();
+        let m = st
+            .methods
+            .iter()
+            .find(|m| m.method.name() == "proposed")
+            .unwrap();
+        for (what, x) in [
+            ("attitude", m.attitude),
+            ("level", m.level),
+            ("heading", m.heading),
+        ] {
+            let x = x.unwrap();
+            if !x.inside() {
+                bad.push(format!(
+                    "{}: {what} NEES {:.3} outside [{:.3}, {:.3}]",
+                    g.name(),
+                    x.mean,
+                    x.band.0,
+                    x.band.1
+                ));
+            }
+        }
+    }
+    assert!(bad.is_empty(), "{}", bad.join("\n"));
+}
+
+/// Vertical accelerometer bias on industrial MEMS (16 mg prior, level error ~1°): the
+/// second-order level error g|δθ|²/2 is not in the linear covariance; without its term
+/// (`vertical_accel_second_order_var`) a few runs with an estimated tilt near zero claim
+/// σ = 0.2 mg against a 7 mg error (mean NEES 9.2 over 200 runs). One-sided: the term is
+/// the unconditional second moment and comes out conservative (mean 0.69 on the
+/// traditional vertical accelerometer bias, docs/paper-reproduction.md).
+#[test]
+fn industrial_vertical_accel_bias_not_overconfident() {
+    let level = level_for(2);
+    let st = field_cell(
+        cell(Grade::IndustrialMems, PriorLevel::Default, 120.0),
+        200,
+        1,
+        level,
+    )
+    .unwrap();
+    for m in &st.methods[1..] {
+        let b = m.bias.unwrap();
+        assert!(
+            b.mean <= b.band.1,
+            "{:?}: bias NEES {:.3} (dim {:.1}) above {:.3}",
+            m.method,
+            b.mean,
+            b.dim,
+            b.band.1
+        );
+    }
+}
+
 /// The coarse method over every grid cell, industrial grade included (heading unknown
 /// there: its σ reads ≥ 90° and leaves the NEES; the tilt stays checked).
 #[test]
