@@ -222,10 +222,10 @@ fn field_grid_coarse_everywhere() {
 }
 
 /// The cells outside their band today (docs/paper-reproduction.md, field-mode grid, has
-/// the numbers and causes): industrial MEMS at the loose prior (7200 °/h, 160 mg: tilts
-/// of ~9°), where the vertical accelerometer bias is flagged observable in about half the
-/// runs with a σ 2-5× too large (NEES 0.17-0.33) and the traditional EKF diverges in 1-2
-/// of 60 runs. Run with `--ignored`.
+/// the numbers and causes): industrial MEMS at the loose prior (7200 °/h, 160 mg), where
+/// the traditional EKF diverges in 1-2 of 60 runs and the proposed vertical-bias σ is
+/// conservative (the second-order vertical accelerometer term, NEES 0.5 on 1 dof). Run
+/// with `--ignored`.
 #[test]
 #[ignore = "known σ issues in taraz-align at a 7200 °/h prior, see docs/paper-reproduction.md"]
 fn field_grid_known_failures() {
