@@ -410,7 +410,7 @@ fn rlg_like_log_with_grade_navigation_is_accepted_whole() {
 /// 600 s of an ADIS16405-like MEMS at rest (gyro bias ≈ 1500 °/h, accel bias ≈ 18 mg,
 /// ARW 2 °/√h, VRW 0.2 m/s/√h): every static method runs (`--method all`), traditional
 /// included; exit 0 (the filters fit: the bias priors are raised to what the data
-/// show), the observable biases within 3σ.
+/// show), the observable biases within 3σ, the gyro biases withheld (heading unknown).
 #[test]
 fn traditional_is_stable_on_600_s_of_mems() {
     let dir = TempDir::new().unwrap();
@@ -451,8 +451,16 @@ fn traditional_is_stable_on_600_s_of_mems() {
             }
         }
     }
-    assert!(
-        checked >= 3,
-        "vertical accel and two gyro biases are observable"
-    );
+    // the gyro-bias prior (≈ 1500 °/h) ≫ Ω cos L: the heading is unknown, so the
+    // traditional filter withholds its gyro biases (issue 11: its EKF, linearised about a
+    // heading wrong by ~100°, claimed them with NEES up to 10⁶ in the field grid,
+    // docs/paper-reproduction.md); the vertical accelerometer bias stays
+    assert!(checked >= 1, "the vertical accel bias is observable");
+    for i in 0..3 {
+        assert!(
+            t["gyro_bias_deg_h"][i].is_null(),
+            "gyro bias {i} claimed with the heading unknown: {}",
+            t["gyro_bias_deg_h"][i]
+        );
+    }
 }
