@@ -106,15 +106,21 @@ fn grid(cells: &[(Grade, PriorLevel)], durations: &[f64], methods: &[&str]) -> V
 }
 
 /// The cells where the three static methods are honest today: navigation and tactical
-/// grades with gyro priors well below the horizontal Earth rate, 120 s and 600 s.
+/// grades at every prior (σ_ψ from 0.02° to 46°; above `HEADING_SIGMA_LIMIT` the fine
+/// methods report the heading and the horizontal gyro biases unobservable), industrial
+/// MEMS at the tight and default priors (heading uniform), 120 s and 600 s.
 #[test]
 fn field_grid_nees_inside_band() {
     use PriorLevel::*;
     let cells = [
+        (Grade::Navigation, Tight),
         (Grade::Navigation, Default),
         (Grade::Navigation, Loose),
         (Grade::Tactical, Tight),
         (Grade::Tactical, Default),
+        (Grade::Tactical, Loose),
+        (Grade::IndustrialMems, Tight),
+        (Grade::IndustrialMems, Default),
     ];
     let bad = grid(
         &cells,
@@ -122,6 +128,71 @@ fn field_grid_nees_inside_band() {
         &["coarse", "traditional", "proposed"],
     );
     assert!(bad.is_empty(), "{}", bad.join("\n"));
+}
+
+/// Proposed method at small σ (navigation and tactical, tight prior): its step 2 moves
+/// the nominal attitude without information in the unknown mode, so the attitude it
+/// reports must be the start's (the step-2 attitude gave level NEES 2.8-2.9 on 2 dof,
+/// joint 3.4-4.1 on 3, with the start's covariance). 200 runs per cell: the grid test's
+/// Bonferroni band at 60 runs is too wide to see a 30 % excess.
+#[test]
+fn proposed_small_sigma_attitude_in_band() {
+    let level = level_for(2 * 3);
+    let mut bad = Vec::new();
+    for g in [Grade::Navigation, Grade::Tactical] {
+        let st = field_cell(cell(g, PriorLevel::Tight, 120.0), 200, 1, level).unwrap();
+        let m = st
+            .methods
+            .iter()
+            .find(|m| m.method.name() == "proposed")
+            .unwrap();
+        for (what, x) in [
+            ("attitude", m.attitude),
+            ("level", m.level),
+            ("heading", m.heading),
+        ] {
+            let x = x.unwrap();
+            if !x.inside() {
+                bad.push(format!(
+                    "{}: {what} NEES {:.3} outside [{:.3}, {:.3}]",
+                    g.name(),
+                    x.mean,
+                    x.band.0,
+                    x.band.1
+                ));
+            }
+        }
+    }
+    assert!(bad.is_empty(), "{}", bad.join("\n"));
+}
+
+/// Vertical accelerometer bias on industrial MEMS (16 mg prior, level error ~1°): the
+/// second-order level error g|δθ|²/2 is not in the linear covariance; without its term
+/// (`vertical_accel_second_order_var`) a few runs with an estimated tilt near zero claim
+/// σ = 0.2 mg against a 7 mg error (mean NEES 9.2 over 200 runs). One-sided: the term is
+/// the unconditional second moment and comes out conservative (mean 0.69 on the
+/// traditional vertical accelerometer bias, docs/paper-reproduction.md).
+#[test]
+fn industrial_vertical_accel_bias_not_overconfident() {
+    let level = level_for(2);
+    let st = field_cell(
+        cell(Grade::IndustrialMems, PriorLevel::Default, 120.0),
+        200,
+        1,
+        level,
+    )
+    .unwrap();
+    for m in &st.methods[1..] {
+        let b = m.bias.unwrap();
+        assert!(
+            b.mean <= b.band.1,
+            "{:?}: bias NEES {:.3} (dim {:.1}) above {:.3}",
+            m.method,
+            b.mean,
+            b.dim,
+            b.band.1
+        );
+    }
 }
 
 /// The coarse method over every grid cell, industrial grade included (heading unknown
@@ -151,21 +222,14 @@ fn field_grid_coarse_everywhere() {
 }
 
 /// The cells outside their band today (docs/paper-reproduction.md, field-mode grid, has
-/// the numbers and causes): the proposed level σ at a tight navigation-grade prior
-/// (misses step 2's gyro-driven tilt), the fine methods' horizontal gyro biases when σ_ψ
-/// is tens of degrees (the linearised covariance lacks δψ·b_g), the traditional heading
-/// on industrial MEMS (σ 14-17° for a heading that is uniform). Run with `--ignored`.
+/// the numbers and causes): industrial MEMS at the loose prior (7200 °/h, 160 mg), where
+/// the traditional EKF diverges in 1-2 of 60 runs and the proposed vertical-bias σ is
+/// conservative (the second-order vertical accelerometer term, NEES 0.5 on 1 dof). Run
+/// with `--ignored`.
 #[test]
-#[ignore = "known σ bugs in taraz-align (traditional.rs/proposed.rs), see docs/paper-reproduction.md"]
+#[ignore = "known σ issues in taraz-align at a 7200 °/h prior, see docs/paper-reproduction.md"]
 fn field_grid_known_failures() {
-    use PriorLevel::*;
-    let cells = [
-        (Grade::Navigation, Tight),
-        (Grade::Tactical, Loose),
-        (Grade::IndustrialMems, Tight),
-        (Grade::IndustrialMems, Default),
-        (Grade::IndustrialMems, Loose),
-    ];
+    let cells = [(Grade::IndustrialMems, PriorLevel::Loose)];
     let bad = grid(&cells, &[120.0, 600.0], &["traditional", "proposed"]);
     assert!(bad.is_empty(), "{}", bad.join("\n"));
 }
