@@ -16,6 +16,7 @@ use nalgebra::Vector3;
 use crate::error::{ImuError, Loc};
 use crate::sample::ImuLog;
 use crate::spec::{ImuErrorSpec, SensorErrors};
+use crate::streaming::{BlockStats, StreamSummary};
 
 /// Thresholds of the four window statistics.
 #[derive(Debug, Clone, Copy, PartialEq)]
@@ -238,27 +239,9 @@ fn median(mut v: Vec<f64>) -> f64 {
 /// Errors: bad options (`InvalidParameter`), or a log shorter than one window
 /// (`TooLittleData`).
 pub fn detect_static(log: &ImuLog, opts: &DetectorOptions) -> Result<StaticReport, ImuError> {
-    if !(opts.window.is_finite() && opts.window > 0.0) {
-        return Err(ImuError::param("window", opts.window, "a window > 0 s"));
-    }
-    if !(opts.hop.is_finite() && opts.hop > 0.0) {
-        return Err(ImuError::param("hop", opts.hop, "a hop > 0 s"));
-    }
     let dt = log.dt;
-    if !(dt.is_finite() && dt > 0.0) {
-        return Err(ImuError::param("dt", dt, "a finite interval > 0 s"));
-    }
     let n = log.len();
-    let n_w = ((opts.window / dt).round() as usize).max(2);
-    let hop = ((opts.hop / dt).round() as usize).max(1);
-    if n < n_w {
-        return Err(ImuError::TooLittleData {
-            loc: Loc::Sample(n),
-            what: "the static detector".to_string(),
-            need: format!("{n_w} samples (one {} s window)", opts.window),
-            have: format!("{n} samples"),
-        });
-    }
+    let (n_w, hop) = window_samples(opts, dt, n)?;
     let mut starts: Vec<usize> = (0..=(n - n_w)).step_by(hop).collect();
     if starts.last().is_some_and(|&s| s + n_w < n) {
         starts.push(n - n_w);
@@ -286,6 +269,109 @@ pub fn detect_static(log: &ImuLog, opts: &DetectorOptions) -> Result<StaticRepor
             / (2.0 * (k - 1.0));
         raw.push((s, mg, ma, vg, va, dg, da));
     }
+    let res = (resolution(log, true), resolution(log, false));
+    let t_at = |i: usize| log.samples[i].t;
+    classify(&raw, n_w, n, dt, log.duration(), res, &t_at, opts)
+}
+
+/// Window and hop lengths in samples (validated options, a log of at least one window).
+fn window_samples(opts: &DetectorOptions, dt: f64, n: usize) -> Result<(usize, usize), ImuError> {
+    if !(opts.window.is_finite() && opts.window > 0.0) {
+        return Err(ImuError::param("window", opts.window, "a window > 0 s"));
+    }
+    if !(opts.hop.is_finite() && opts.hop > 0.0) {
+        return Err(ImuError::param("hop", opts.hop, "a hop > 0 s"));
+    }
+    if !(dt.is_finite() && dt > 0.0) {
+        return Err(ImuError::param("dt", dt, "a finite interval > 0 s"));
+    }
+    let n_w = ((opts.window / dt).round() as usize).max(2);
+    let hop = ((opts.hop / dt).round() as usize).max(1);
+    if n < n_w {
+        return Err(ImuError::TooLittleData {
+            loc: Loc::Sample(n),
+            what: "the static detector".to_string(),
+            need: format!("{n_w} samples (one {} s window)", opts.window),
+            have: format!("{n} samples"),
+        });
+    }
+    Ok((n_w, hop))
+}
+
+/// The static detector on a one-pass [`StreamSummary`] of the log (interval `dt`, s):
+/// the same report as [`detect_static`] on the samples (windows merged from the blocks
+/// exactly, statistics equal to rounding), in memory bounded by the block count.
+///
+/// The summary's blocks must be the detector's hop, `round(hop / dt)` samples, and the
+/// window exactly two hops (the default 1 s / 0.5 s at an even rate in Hz); otherwise
+/// `InvalidParameter`. A summary shorter than one window gives `TooLittleData`.
+pub fn detect_static_summary(
+    summary: &StreamSummary,
+    dt: f64,
+    opts: &DetectorOptions,
+) -> Result<StaticReport, ImuError> {
+    let n = summary.len();
+    let (n_w, hop) = window_samples(opts, dt, n)?;
+    if summary.block_len() != hop || n_w != 2 * hop {
+        return Err(ImuError::param(
+            "block_len",
+            summary.block_len() as f64,
+            "blocks of the detector's hop with a window of exactly two hops",
+        ));
+    }
+    let raw_of = |w: &BlockStats| -> RawWindow {
+        (
+            w.first,
+            w.mean_gyro,
+            w.mean_accel,
+            w.gyro_var(),
+            w.accel_var(),
+            w.gyro_diff_var(),
+            w.accel_diff_var(),
+        )
+    };
+    let mut raw: Vec<RawWindow> = Vec::with_capacity(summary.blocks().len());
+    let mut b = 0;
+    while b * hop + n_w <= n {
+        let w = summary
+            .window(b, 2)
+            .ok_or_else(|| ImuError::param("block", b as f64, "a block of the summary"))?;
+        raw.push(raw_of(&w));
+        b += 1;
+    }
+    let tail = summary.tail_window();
+    if raw.last().is_some_and(|r| r.0 + n_w < n) {
+        let w = tail.ok_or_else(|| {
+            ImuError::param("tail", n as f64, "a summary holding its last window")
+        })?;
+        raw.push(raw_of(&w));
+    }
+    let total = summary
+        .total()
+        .copied()
+        .ok_or_else(|| ImuError::param("samples", 0.0, "a non-empty summary"))?;
+    // the interval bounds are window starts, window ends and the sample before a window:
+    // block bounds or the summary's last samples
+    let t_at = |i: usize| summary.time_of(i).unwrap_or(f64::NAN);
+    let res = (summary.resolution(true), summary.resolution(false));
+    let duration = total.t[1] - total.t[0] + dt;
+    classify(&raw, n_w, n, dt, duration, res, &t_at, opts)
+}
+
+/// Thresholds, disturbed windows and quiet intervals from the per-window statistics
+/// (shared by [`detect_static`] and [`detect_static_summary`]); `t_at(i)` is the time of
+/// sample `i` (asked only at window bounds), `res` the gyro and accelerometer resolution.
+#[allow(clippy::too_many_arguments)]
+fn classify(
+    raw: &[RawWindow],
+    n_w: usize,
+    n: usize,
+    dt: f64,
+    duration: f64,
+    res: (Vector3<f64>, Vector3<f64>),
+    t_at: &dyn Fn(usize) -> f64,
+    opts: &DetectorOptions,
+) -> Result<StaticReport, ImuError> {
     let ref_of = |sel: &dyn Fn(&RawWindow) -> Vector3<f64>| {
         Vector3::from_fn(|i, _| median(raw.iter().map(|r| sel(r)[i]).collect()))
     };
@@ -308,7 +394,7 @@ pub fn detect_static(log: &ImuLog, opts: &DetectorOptions) -> Result<StaticRepor
         ThresholdSource::Spec { spec, false_alarm } => {
             spec.validate()?;
             check_p(*false_alarm)?;
-            spec_thresholds(spec, dt, n_w, log.duration(), *false_alarm)?
+            spec_thresholds(spec, dt, n_w, duration, *false_alarm)?
         }
         ThresholdSource::Data {
             false_alarm,
@@ -344,7 +430,7 @@ pub fn detect_static(log: &ImuLog, opts: &DetectorOptions) -> Result<StaticRepor
             // take discrete values and the median of a quiet log can be exactly 0. A
             // window's count differs from another's by a few quanta: its variance by
             // ≈ k·q²/n (k = 3 quanta), its mean by ≤ 2q/n (carry at both ends).
-            let (qg, qa) = (resolution(log, true), resolution(log, false));
+            let (qg, qa) = res;
             let nw = n_w as f64;
             let var_floor = |q: &Vector3<f64>| 3.0 * q.norm_squared() / nw;
             let mean_floor = |q: &Vector3<f64>| 2.0 * q.norm() / nw;
@@ -373,8 +459,8 @@ pub fn detect_static(log: &ImuLog, opts: &DetectorOptions) -> Result<StaticRepor
     let interval = |first: usize, end: usize| Interval {
         first,
         end,
-        start: log.samples[first].t,
-        stop: log.samples[end - 1].t + dt,
+        start: t_at(first),
+        stop: t_at(end - 1) + dt,
     };
     let disturbed: Vec<Interval> = ranges.iter().map(|&(a, b)| interval(a, b)).collect();
     let mut quiet = Vec::new();

@@ -8,6 +8,8 @@
 //! exactly into windows (Chan et al. pairwise update of mean and sum of squares), so the
 //! window statistics equal the two-pass values to rounding (tested).
 
+use std::collections::VecDeque;
+
 use nalgebra::Vector3;
 
 use crate::error::ImuError;
@@ -120,12 +122,81 @@ impl BlockStats {
     }
 }
 
+/// Running output-resolution state of the six channels (gyro x, y, z, accel x, y, z): the
+/// streaming form of [`crate::detect::resolution`].
+#[derive(Debug, Clone, PartialEq)]
+struct StepTracker {
+    last: Option<[f64; 6]>,
+    steps: usize,
+    zeros: [usize; 6],
+    q: [f64; 6],
+    whole: [bool; 6],
+}
+
+/// `d` is a whole multiple of `q` (relative 1e-6, as in [`crate::detect::resolution`]).
+fn whole_multiple(d: f64, q: f64) -> bool {
+    let k = d / q;
+    (k - k.round()).abs() <= 1e-6 * k.max(1.0)
+}
+
+impl StepTracker {
+    fn new() -> Self {
+        StepTracker {
+            last: None,
+            steps: 0,
+            zeros: [0; 6],
+            q: [f64::INFINITY; 6],
+            whole: [true; 6],
+        }
+    }
+
+    fn push(&mut self, s: &ImuSample) {
+        let v = [
+            s.gyro.x, s.gyro.y, s.gyro.z, s.accel.x, s.accel.y, s.accel.z,
+        ];
+        if let Some(prev) = self.last {
+            self.steps += 1;
+            for i in 0..6 {
+                let d = (v[i] - prev[i]).abs();
+                if d == 0.0 {
+                    self.zeros[i] += 1;
+                } else if d < self.q[i] {
+                    // every earlier step is a multiple of the old minimum; it stays one
+                    // of the new minimum when the old minimum is
+                    if self.q[i].is_finite() {
+                        self.whole[i] &= whole_multiple(self.q[i], d);
+                    }
+                    self.q[i] = d;
+                } else {
+                    self.whole[i] &= whole_multiple(d, self.q[i]);
+                }
+            }
+        }
+        self.last = Some(v);
+    }
+
+    fn resolution(&self, offset: usize) -> Vector3<f64> {
+        Vector3::from_fn(|i, _| {
+            let j = i + offset;
+            if !self.q[j].is_finite() || self.zeros[j] * 20 < self.steps || !self.whole[j] {
+                0.0
+            } else {
+                self.q[j]
+            }
+        })
+    }
+}
+
 /// One-pass summary of a stream: per-block statistics and the whole-stream statistics.
 #[derive(Debug, Clone, PartialEq)]
 pub struct StreamSummary {
     block_len: usize,
     blocks: Vec<BlockStats>,
     total: Option<BlockStats>,
+    /// The last `2 × block_len + 1` samples (the detector's final, unaligned window and
+    /// the sample before it).
+    tail: VecDeque<ImuSample>,
+    steps: StepTracker,
 }
 
 impl StreamSummary {
@@ -138,6 +209,8 @@ impl StreamSummary {
             block_len,
             blocks: Vec::new(),
             total: None,
+            tail: VecDeque::with_capacity(2 * block_len + 1),
+            steps: StepTracker::new(),
         })
     }
 
@@ -164,6 +237,50 @@ impl StreamSummary {
             Some(b) if b.n < self.block_len => b.push(s),
             _ => self.blocks.push(BlockStats::start(index, s)),
         }
+        if self.tail.len() > 2 * self.block_len {
+            self.tail.pop_front();
+        }
+        self.tail.push_back(*s);
+        self.steps.push(s);
+    }
+
+    /// Statistics of the last `2 × block_len` samples (`None` while fewer were seen): the
+    /// detector's last window when the length is not a whole number of hops.
+    pub fn tail_window(&self) -> Option<BlockStats> {
+        let w = 2 * self.block_len;
+        if self.tail.len() < w {
+            return None;
+        }
+        let first = self.len() - w;
+        let mut it = self.tail.iter().skip(self.tail.len() - w);
+        let mut b = BlockStats::start(first, it.next()?);
+        for s in it {
+            b.push(s);
+        }
+        Some(b)
+    }
+
+    /// Time (s) of sample `i` when the summary holds it: the first or last sample of a
+    /// block, or one of the last `2 × block_len + 1` samples; else `None`.
+    pub fn time_of(&self, i: usize) -> Option<f64> {
+        let tail_first = self.len() - self.tail.len();
+        let bl = self.block_len;
+        if (tail_first..self.len()).contains(&i) {
+            Some(self.tail[i - tail_first].t)
+        } else if i.is_multiple_of(bl) {
+            self.blocks.get(i / bl).map(|b| b.t[0])
+        } else if (i + 1).is_multiple_of(bl) {
+            self.blocks.get(i / bl).map(|b| b.t[1])
+        } else {
+            None
+        }
+    }
+
+    /// Output resolution of the gyro (`gyro = true`) or accelerometer axes, as
+    /// [`crate::detect::resolution`] on the whole stream (equal unless a step sits at its
+    /// relative 1e-6 tolerance).
+    pub fn resolution(&self, gyro: bool) -> Vector3<f64> {
+        self.steps.resolution(if gyro { 0 } else { 3 })
     }
 
     /// Samples seen.

@@ -222,12 +222,50 @@ pub fn check_static(log: &ImuLog, checks: &StaticChecks) -> Result<(), ImuError>
             expected: "at least one sample".to_string(),
         });
     };
+    let t_span = [log.samples[0].t, log.samples[n - 1].t];
+    check_means(f, w, n, t_span, log.dt, log.meta.form, checks)
+}
+
+/// [`check_static`] from a one-pass [`crate::streaming::StreamSummary`] of the log
+/// (interval `dt` s, data form `form`): the whole-stream means decide, so the result is
+/// the in-memory one (to the rounding of the running mean).
+pub fn check_static_summary(
+    summary: &crate::streaming::StreamSummary,
+    dt: f64,
+    form: crate::sample::DataForm,
+    checks: &StaticChecks,
+) -> Result<(), ImuError> {
+    let Some(total) = summary.total() else {
+        return Err(ImuError::Empty {
+            loc: Loc::Sample(0),
+            expected: "at least one sample".to_string(),
+        });
+    };
+    check_means(
+        total.mean_accel,
+        total.mean_gyro,
+        total.n,
+        total.t,
+        dt,
+        form,
+        checks,
+    )
+}
+
+fn check_means(
+    f: nalgebra::Vector3<f64>,
+    w: nalgebra::Vector3<f64>,
+    n: usize,
+    t_span: [f64; 2],
+    dt: f64,
+    form: crate::sample::DataForm,
+    checks: &StaticChecks,
+) -> Result<(), ImuError> {
     let mean_f = f.norm();
     let loc = Loc::Span {
         first: 0,
         last: n - 1,
     };
-    let t_span = [log.samples[0].t, log.samples[n - 1].t];
     let rel = ((mean_f - checks.gravity) / checks.gravity).abs();
     if rel.is_nan() || rel > checks.gravity_tolerance {
         return Err(ImuError::GravityMismatch {
@@ -235,7 +273,7 @@ pub fn check_static(log: &ImuLog, checks: &StaticChecks) -> Result<(), ImuError>
             t_span,
             mean_f,
             expected: checks.gravity,
-            hint: gravity_hint(mean_f, checks.gravity, log.dt, log.meta.form),
+            hint: gravity_hint(mean_f, checks.gravity, dt, form),
         });
     }
     let mean_w = w.norm();
