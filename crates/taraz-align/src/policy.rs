@@ -10,9 +10,10 @@ use nalgebra::Vector3;
 use taraz_earth::Geodetic;
 use taraz_imu::allan::{allan_deviation, AllanOptions};
 use taraz_imu::detect::{
-    detect_static, merge_quiet, motion_summary, DetectorOptions, MergeOptions, QuietGroup,
-    StaticReport,
+    detect_static, detect_static_summary, merge_quiet, motion_summary, DetectorOptions,
+    MergeOptions, QuietGroup, StaticReport,
 };
+use taraz_imu::streaming::{BlockStats, StreamSummary};
 use taraz_imu::{Grade, ImuErrorSpec, ImuLog, SensorErrors};
 use taraz_sins::error_model::ImuNoise;
 
@@ -297,11 +298,7 @@ pub fn raise_priors_to_data(cfg: &mut AlignConfig, log: &ImuLog) {
             .iter()
             .fold(nalgebra::Vector3::zeros(), |a, x| a + x.accel)
             / k;
-        let gyro = w
-            .iter()
-            .map(|x| (x.abs() - omega).max(0.0))
-            .fold(0.0, f64::max);
-        (gyro, (f.norm() - g).abs())
+        bias_floors(&w, &f, omega, g)
     };
     let spans: Vec<(f64, f64)> = match detect_static(log, &DetectorOptions::default()) {
         Ok(r) if !r.disturbed.is_empty() && !r.quiet.is_empty() => r
@@ -312,6 +309,43 @@ pub fn raise_priors_to_data(cfg: &mut AlignConfig, log: &ImuLog) {
         _ if log.samples.is_empty() => return,
         _ => vec![floors(&log.samples)],
     };
+    raise_to_floors(cfg, &spans);
+}
+
+/// Lower bounds (gyro, accelerometer) on the bias size from the means of an at-rest span.
+fn bias_floors(w: &Vector3<f64>, f: &Vector3<f64>, omega: f64, g: f64) -> (f64, f64) {
+    let gyro = w
+        .iter()
+        .map(|x| (x.abs() - omega).max(0.0))
+        .fold(0.0, f64::max);
+    (gyro, (f.norm() - g).abs())
+}
+
+/// [`raise_priors_to_data`] from a one-pass [`StreamSummary`] of the log (interval `dt`,
+/// s): the quiet spans of [`detect_static_summary`] and their merged means, so the
+/// priors equal the in-memory ones to the rounding of the running means. Falls back to
+/// the whole-stream means when the detector cannot run on these blocks.
+pub fn raise_priors_to_summary(cfg: &mut AlignConfig, summary: &StreamSummary, dt: f64) {
+    let omega = cfg.earth.omega_ie;
+    let g = cfg.earth.gravity(cfg.position.lat, cfg.position.height);
+    let Some(total) = summary.total() else {
+        return;
+    };
+    let floors = |b: &BlockStats| bias_floors(&b.mean_gyro, &b.mean_accel, omega, g);
+    let spans: Vec<(f64, f64)> =
+        match detect_static_summary(summary, dt, &DetectorOptions::default()) {
+            Ok(r) if !r.disturbed.is_empty() && !r.quiet.is_empty() => r
+                .quiet
+                .iter()
+                .filter_map(|q| summary.span_stats(q.first, q.end))
+                .map(|b| floors(&b))
+                .collect(),
+            _ => vec![floors(total)],
+        };
+    raise_to_floors(cfg, &spans);
+}
+
+fn raise_to_floors(cfg: &mut AlignConfig, spans: &[(f64, f64)]) {
     let gyro_floor = spans.iter().map(|s| s.0).fold(0.0, f64::max);
     let accel_floor = spans.iter().map(|s| s.1).fold(0.0, f64::max);
     if gyro_floor.is_finite() && gyro_floor > cfg.priors.gyro_bias {

@@ -193,8 +193,8 @@ pub struct StreamSummary {
     block_len: usize,
     blocks: Vec<BlockStats>,
     total: Option<BlockStats>,
-    /// The last `2 × block_len + 1` samples (the detector's final, unaligned window and
-    /// the sample before it).
+    /// The last `3 × block_len + 1` samples (the detector's final, unaligned window, the
+    /// sample before it and the partial block before that).
     tail: VecDeque<ImuSample>,
     steps: StepTracker,
 }
@@ -209,7 +209,7 @@ impl StreamSummary {
             block_len,
             blocks: Vec::new(),
             total: None,
-            tail: VecDeque::with_capacity(2 * block_len + 1),
+            tail: VecDeque::with_capacity(3 * block_len + 1),
             steps: StepTracker::new(),
         })
     }
@@ -237,7 +237,7 @@ impl StreamSummary {
             Some(b) if b.n < self.block_len => b.push(s),
             _ => self.blocks.push(BlockStats::start(index, s)),
         }
-        if self.tail.len() > 2 * self.block_len {
+        if self.tail.len() > 3 * self.block_len {
             self.tail.pop_front();
         }
         self.tail.push_back(*s);
@@ -261,7 +261,7 @@ impl StreamSummary {
     }
 
     /// Time (s) of sample `i` when the summary holds it: the first or last sample of a
-    /// block, or one of the last `2 × block_len + 1` samples; else `None`.
+    /// block, or one of the last `3 × block_len + 1` samples; else `None`.
     pub fn time_of(&self, i: usize) -> Option<f64> {
         let tail_first = self.len() - self.tail.len();
         let bl = self.block_len;
@@ -274,6 +274,52 @@ impl StreamSummary {
         } else {
             None
         }
+    }
+
+    /// Statistics of samples `first..end` (`None` when empty or not held): `first` a
+    /// block start or among the last samples kept, `end` a block start, the stream's end
+    /// or among the last samples kept (every detector interval bound qualifies).
+    pub fn span_stats(&self, first: usize, end: usize) -> Option<BlockStats> {
+        if first >= end || end > self.len() {
+            return None;
+        }
+        let bl = self.block_len;
+        let tail_first = self.len() - self.tail.len();
+        let from_tail = |a: usize, b: usize| -> Option<BlockStats> {
+            let mut it = self.tail.range(a - tail_first..b - tail_first);
+            let mut s = BlockStats::start(a, it.next()?);
+            for x in it {
+                s.push(x);
+            }
+            Some(s)
+        };
+        if first >= tail_first {
+            return from_tail(first, end);
+        }
+        if !first.is_multiple_of(bl) {
+            return None;
+        }
+        let (b0, b1) = (first / bl, end / bl);
+        if end == self.len() {
+            return self.window(b0, self.blocks.len() - b0);
+        }
+        let head = if b1 > b0 {
+            self.window(b0, b1 - b0)
+        } else {
+            None
+        };
+        let rest_first = b1 * bl;
+        if rest_first == end {
+            return head;
+        }
+        if rest_first < tail_first.max(first) {
+            return None;
+        }
+        let rest = from_tail(rest_first.max(first), end)?;
+        Some(match head {
+            Some(h) => h.merge(&rest),
+            None => rest,
+        })
     }
 
     /// Output resolution of the gyro (`gyro = true`) or accelerometer axes, as

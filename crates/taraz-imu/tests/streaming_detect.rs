@@ -105,6 +105,24 @@ fn summary_detector_equals_the_in_memory_detector() {
         Some(l.len()),
         "the unaligned last window"
     );
+    // every quiet and disturbed interval's statistics from the summary (block bounds,
+    // the unaligned tail): the means of the samples to rounding
+    let s = summary(&l, 100);
+    for q in st.quiet.iter().chain(&st.disturbed) {
+        let b = s
+            .span_stats(q.first, q.end)
+            .expect("interval bounds are held");
+        let k = (q.end - q.first) as f64;
+        let want = l.samples[q.first..q.end]
+            .iter()
+            .map(|x| x.gyro)
+            .sum::<Vector3<f64>>()
+            / k;
+        assert_eq!((b.first, b.n), (q.first, q.end - q.first));
+        assert!((b.mean_gyro - want).norm() <= 1e-12 * want.norm(), "{q:?}");
+    }
+    assert!(s.span_stats(5, 300).is_none(), "a start off the block grid");
+    assert!(s.span_stats(300, 300).is_none());
     // a whole number of hops: no tail window
     let l = log(12_000, 0.0);
     let mem = detect_static(&l, &opts).unwrap();
