@@ -475,6 +475,45 @@ pub fn diff_density(log: &ImuLog) -> (f64, f64) {
 /// `omega_ie` the Earth rate (rad/s), `gravity` the site's normal gravity (m/s²).
 pub fn estimate_grade(log: &ImuLog, omega_ie: f64, gravity: f64) -> GradeEstimate {
     let (arw, vrw) = diff_density(log);
+    let (w, f) = (
+        log.mean_gyro().unwrap_or_default(),
+        log.mean_accel().unwrap_or_default(),
+    );
+    grade_from(arw, vrw, &w, &f, log.duration(), omega_ie, gravity)
+}
+
+/// [`diff_density`] from a one-pass [`StreamSummary`] (interval `dt`, s): bit-identical
+/// (the same sums in the same order).
+pub fn diff_density_summary(summary: &StreamSummary, dt: f64) -> (f64, f64) {
+    let n = summary.len().max(2) as f64 - 1.0;
+    let (g, a) = summary.diff2_axes();
+    let d = |v: Vector3<f64>| (v.max() / (2.0 * n)).sqrt() * dt.sqrt();
+    (d(g), d(a))
+}
+
+/// [`estimate_grade`] from a one-pass [`StreamSummary`] (interval `dt`, s):
+/// bit-identical to the in-memory estimate.
+pub fn estimate_grade_summary(
+    summary: &StreamSummary,
+    dt: f64,
+    omega_ie: f64,
+    gravity: f64,
+) -> GradeEstimate {
+    let (arw, vrw) = diff_density_summary(summary, dt);
+    let (w, f) = summary.means().unwrap_or_default();
+    let duration = summary.total().map_or(0.0, |t| t.t[1] - t.t[0] + dt);
+    grade_from(arw, vrw, &w, &f, duration, omega_ie, gravity)
+}
+
+fn grade_from(
+    arw: f64,
+    vrw: f64,
+    w: &Vector3<f64>,
+    f: &Vector3<f64>,
+    duration: f64,
+    omega_ie: f64,
+    gravity: f64,
+) -> GradeEstimate {
     let presets: Vec<(Grade, f64, f64)> = Grade::ALL
         .iter()
         .map(|&g| {
@@ -490,15 +529,11 @@ pub fn estimate_grade(log: &ImuLog, omega_ie: f64, gravity: f64) -> GradeEstimat
         }
     }
     let omega = omega_ie;
-    let (w, f) = (
-        log.mean_gyro().unwrap_or_default(),
-        log.mean_accel().unwrap_or_default(),
-    );
     let gyro_bias_floor = w
         .iter()
         .map(|x| (x.abs() - omega).max(0.0))
         .fold(0.0, f64::max);
-    let noise = arw / log.duration().max(1e-9).sqrt();
+    let noise = arw / duration.max(1e-9).sqrt();
     let by_bias = presets
         .iter()
         .find(|p| 5.0 * p.2 >= gyro_bias_floor - 3.0 * noise)

@@ -11,12 +11,13 @@
 
 use nalgebra::Vector3;
 use taraz_earth::{Earth, Geodetic};
+use taraz_imu::streaming::StreamSummary;
 use taraz_imu::units::{DEG, DEG_PER_H, DEG_PER_SQRT_H, MILLI_G};
 use taraz_imu::{Grade, ImuLog};
 
 use crate::config::Mode;
 use crate::error::AlignError;
-use crate::policy::{estimate_grade, GradeEstimate};
+use crate::policy::{estimate_grade, estimate_grade_summary, GradeEstimate};
 use crate::result::AlignWarning;
 
 /// What the checks compare the log with.
@@ -45,14 +46,47 @@ pub fn check_log(log: &ImuLog, ctx: &SanityContext) -> Result<Vec<AlignWarning>,
     let (Some(w), Some(f)) = (log.mean_gyro(), log.mean_accel()) else {
         return Ok(Vec::new());
     };
+    let g = ctx.earth.gravity(ctx.position.lat, ctx.position.height);
+    let grade = estimate_grade(log, ctx.earth.omega_ie, g);
+    checks_from(&w, &f, log.dt, log.len(), log.duration(), &grade, ctx)
+}
+
+/// [`check_log`] from a one-pass [`StreamSummary`] of the log (interval `dt`, s): the
+/// same findings (means, first-difference noise and grade are bit-identical).
+pub fn check_summary(
+    summary: &StreamSummary,
+    dt: f64,
+    ctx: &SanityContext,
+) -> Result<Vec<AlignWarning>, AlignError> {
+    let (n, duration) = (
+        summary.len(),
+        summary.total().map_or(0.0, |t| t.t[1] - t.t[0] + dt),
+    );
+    time_units_of(dt, duration, n)?;
+    let Some((w, f)) = summary.means() else {
+        return Ok(Vec::new());
+    };
+    let g = ctx.earth.gravity(ctx.position.lat, ctx.position.height);
+    let grade = estimate_grade_summary(summary, dt, ctx.earth.omega_ie, g);
+    checks_from(&w, &f, dt, n, duration, &grade, ctx)
+}
+
+fn checks_from(
+    w: &Vector3<f64>,
+    f: &Vector3<f64>,
+    dt: f64,
+    n: usize,
+    duration: f64,
+    grade: &GradeEstimate,
+    ctx: &SanityContext,
+) -> Result<Vec<AlignWarning>, AlignError> {
     let mut out = Vec::new();
     let g = ctx.earth.gravity(ctx.position.lat, ctx.position.height);
-    out.extend(gravity_magnitude(f.norm(), g, log.dt, log.len())?);
-    out.extend(gravity_axis(&f));
-    let grade = estimate_grade(log, ctx.earth.omega_ie, g);
-    out.extend(gyro_checks(&w, &f, ctx, &grade, log.duration())?);
+    out.extend(gravity_magnitude(f.norm(), g, dt, n)?);
+    out.extend(gravity_axis(f));
+    out.extend(gyro_checks(w, f, ctx, grade, duration)?);
     if let Mode::KnownAttitude { reference, sigma } = &ctx.mode {
-        attitude_tilt(&f, reference, *sigma, ctx.prior_accel_bias, g)?;
+        attitude_tilt(f, reference, *sigma, ctx.prior_accel_bias, g)?;
     }
     Ok(out)
 }
@@ -64,7 +98,10 @@ fn implausible(code: &'static str, message: String) -> AlignError {
 /// Time stamps in ms, µs or ns: a nominal interval giving < 5 Hz while the same numbers
 /// in a smaller unit give a plausible IMU rate (5 Hz .. 100 kHz).
 pub fn time_units(log: &ImuLog) -> Result<(), AlignError> {
-    let dt = log.dt;
+    time_units_of(log.dt, log.duration(), log.len())
+}
+
+fn time_units_of(dt: f64, duration: f64, n: usize) -> Result<(), AlignError> {
     if !(dt.is_finite() && dt > 0.0) || 1.0 / dt >= RATE_RANGE.0 {
         return Ok(());
     }
@@ -83,9 +120,9 @@ pub fn time_units(log: &ImuLog) -> Result<(), AlignError> {
                      and {:.1} s: the time column is probably in {unit} — convert it to seconds \
                      (divide by {:.0})",
                     1.0 / dt,
-                    log.duration() / 3600.0,
-                    log.len(),
-                    log.duration() * factor,
+                    duration / 3600.0,
+                    n,
+                    duration * factor,
                     1.0 / factor
                 ),
             ));

@@ -81,3 +81,56 @@ fn prior_floors_from_the_summary_equal_the_in_memory_ones() {
         st.priors.accel_bias
     );
 }
+
+fn summary_of(l: &ImuLog) -> StreamSummary {
+    let mut s = StreamSummary::new(100).unwrap();
+    for x in &l.samples {
+        s.push(x);
+    }
+    s
+}
+
+/// Grade estimate and sanity findings from the summary: bit-identical to the in-memory
+/// ones (plain sums in sample order), on a good log, on one with a MEMS-size gyro bias
+/// (another bias class) and on an accelerometer in g (an error).
+#[test]
+fn grade_and_sanity_from_the_summary_are_bit_identical() {
+    use taraz_align::policy::{estimate_grade, estimate_grade_summary};
+    use taraz_align::sanity::{check_log, check_summary, SanityContext};
+    let site = Geodetic::from_degrees(45.0, 10.0, 100.0);
+    let earth = taraz_earth::Earth::default();
+    let g = earth.gravity(site.lat, site.height);
+    let ctx = SanityContext {
+        position: site,
+        earth,
+        mode: Mode::UnknownAttitude,
+        prior_accel_bias: 0.02,
+    };
+    let biased = log();
+    let mut good = biased.clone();
+    for x in &mut good.samples {
+        x.gyro = Vector3::new(7e-5, -2e-5, 5e-5) + (x.gyro - Vector3::new(0.01, 0.0, 0.0)) * 1e-2;
+    }
+    let mut in_g = good.clone();
+    for x in &mut in_g.samples {
+        x.accel /= 9.80665;
+    }
+    for l in [&good, &biased, &in_g] {
+        let s = summary_of(l);
+        let a = estimate_grade(l, earth.omega_ie, g);
+        let b = estimate_grade_summary(&s, l.dt, earth.omega_ie, g);
+        assert_eq!(format!("{a:?}"), format!("{b:?}"));
+        let a = check_log(l, &ctx);
+        let b = check_summary(&s, l.dt, &ctx);
+        assert_eq!(format!("{a:?}"), format!("{b:?}"));
+    }
+    assert!(
+        check_log(&in_g, &ctx).is_err(),
+        "an accelerometer in g is refused"
+    );
+    // the cases differ where the summary path could go wrong: the bias class
+    assert_ne!(
+        estimate_grade(&biased, earth.omega_ie, g).by_bias,
+        estimate_grade(&good, earth.omega_ie, g).by_bias
+    );
+}

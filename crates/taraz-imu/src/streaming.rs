@@ -197,6 +197,9 @@ pub struct StreamSummary {
     /// sample before it and the partial block before that).
     tail: VecDeque<ImuSample>,
     steps: StepTracker,
+    /// Plain running sums in sample order (the in-memory reductions' order, so the
+    /// results are bit-identical): Σω, Σf, per-axis Σ(Δω)², Σ(Δf)².
+    sums: [Vector3<f64>; 4],
 }
 
 impl StreamSummary {
@@ -211,6 +214,7 @@ impl StreamSummary {
             total: None,
             tail: VecDeque::with_capacity(3 * block_len + 1),
             steps: StepTracker::new(),
+            sums: [Vector3::zeros(); 4],
         })
     }
 
@@ -236,6 +240,12 @@ impl StreamSummary {
         match self.blocks.last_mut() {
             Some(b) if b.n < self.block_len => b.push(s),
             _ => self.blocks.push(BlockStats::start(index, s)),
+        }
+        self.sums[0] += s.gyro;
+        self.sums[1] += s.accel;
+        if let Some(prev) = self.tail.back() {
+            self.sums[2] += (s.gyro - prev.gyro).map(|x| x * x);
+            self.sums[3] += (s.accel - prev.accel).map(|x| x * x);
         }
         if self.tail.len() > 3 * self.block_len {
             self.tail.pop_front();
@@ -320,6 +330,19 @@ impl StreamSummary {
             Some(h) => h.merge(&rest),
             None => rest,
         })
+    }
+
+    /// Whole-stream means (ω̄ rad/s, f̄ m/s²) as plain sums / n: bit-identical to
+    /// [`crate::ImuLog::mean_gyro`] and `mean_accel` on the same samples.
+    pub fn means(&self) -> Option<(Vector3<f64>, Vector3<f64>)> {
+        let n = self.len();
+        (n > 0).then(|| (self.sums[0] / n as f64, self.sums[1] / n as f64))
+    }
+
+    /// Per-axis sums of squared first differences over the whole stream, (Σ(Δω)²,
+    /// Σ(Δf)²), summed in sample order.
+    pub fn diff2_axes(&self) -> (Vector3<f64>, Vector3<f64>) {
+        (self.sums[2], self.sums[3])
     }
 
     /// Output resolution of the gyro (`gyro = true`) or accelerometer axes, as
