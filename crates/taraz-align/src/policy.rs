@@ -77,6 +77,41 @@ pub fn noise_from_data(log: &ImuLog) -> Result<DataNoise, AlignError> {
     Ok(out)
 }
 
+/// Samples of a span that [`noise_from_prefix`] reads by default: 2^18 (21.8 min at
+/// 200 Hz, 12.6 MB of axis columns). White noise dominates the Allan deviation at short
+/// τ; its −1/2-slope fit from N samples has a relative error ≈ 1/√N at τ = dt (0.2 %
+/// here), so a longer span adds memory, not accuracy, to the white-noise density.
+pub const NOISE_PREFIX_SAMPLES: usize = 1 << 18;
+
+/// [`noise_from_data`] on the first `cap` samples of a span (interval `dt`, s), in memory
+/// bounded by `cap`: identical to `noise_from_data` when the span has at most `cap`
+/// samples. Errors as [`white_density`].
+pub fn noise_from_prefix<'a, I>(samples: I, dt: f64, cap: usize) -> Result<DataNoise, AlignError>
+where
+    I: IntoIterator<Item = &'a taraz_imu::ImuSample>,
+{
+    let mut cols: [Vec<f64>; 6] = Default::default();
+    for s in samples.into_iter().take(cap) {
+        for k in 0..3 {
+            cols[k].push(s.gyro[k]);
+            cols[k + 3].push(s.accel[k]);
+        }
+    }
+    let mut out = DataNoise {
+        arw: [0.0; 3],
+        vrw: [0.0; 3],
+        from_allan: true,
+    };
+    for k in 0..3 {
+        let (g, ga) = white_density(&cols[k], dt)?;
+        let (a, aa) = white_density(&cols[k + 3], dt)?;
+        out.arw[k] = g;
+        out.vrw[k] = a;
+        out.from_allan &= ga && aa;
+    }
+    Ok(out)
+}
+
 /// 1σ of a preset's bias: the fixed part as its RMS over the axes, the turn-on σ and the
 /// bias instability, root-sum-squared.
 pub fn grade_bias_sigma(e: &SensorErrors) -> f64 {

@@ -134,3 +134,23 @@ fn grade_and_sanity_from_the_summary_are_bit_identical() {
         estimate_grade(&good, earth.omega_ie, g).by_bias
     );
 }
+
+/// Noise from a bounded prefix: identical to `noise_from_data` on a span within the cap,
+/// and equal to it on the prefix when the span is longer.
+#[test]
+fn noise_from_a_prefix_equals_noise_from_data_below_the_cap() {
+    use taraz_align::policy::{noise_from_data, noise_from_prefix, NOISE_PREFIX_SAMPLES};
+    let l = log();
+    assert!(l.len() < NOISE_PREFIX_SAMPLES);
+    let a = noise_from_data(&l).unwrap();
+    let b = noise_from_prefix(&l.samples, l.dt, NOISE_PREFIX_SAMPLES).unwrap();
+    assert_eq!(format!("{a:?}"), format!("{b:?}"));
+    let cap = 5000;
+    let head = ImuLog::new(l.samples[..cap].to_vec(), l.dt).unwrap();
+    let c = noise_from_prefix(&l.samples, l.dt, cap).unwrap();
+    assert_eq!(
+        format!("{:?}", noise_from_data(&head).unwrap()),
+        format!("{c:?}")
+    );
+    assert_ne!(format!("{a:?}"), format!("{c:?}"), "the cap applies");
+}
