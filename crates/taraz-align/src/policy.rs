@@ -10,9 +10,10 @@ use nalgebra::Vector3;
 use taraz_earth::Geodetic;
 use taraz_imu::allan::{allan_deviation, AllanOptions};
 use taraz_imu::detect::{
-    detect_static, merge_quiet, motion_summary, DetectorOptions, MergeOptions, QuietGroup,
-    StaticReport,
+    detect_static, detect_static_summary, merge_quiet, motion_summary, DetectorOptions,
+    MergeOptions, QuietGroup, StaticReport,
 };
+use taraz_imu::streaming::{BlockStats, StreamSummary};
 use taraz_imu::{Grade, ImuErrorSpec, ImuLog, SensorErrors};
 use taraz_sins::error_model::ImuNoise;
 
@@ -69,6 +70,41 @@ pub fn noise_from_data(log: &ImuLog) -> Result<DataNoise, AlignError> {
     for k in 0..3 {
         let (g, ga) = white_density(&log.gyro_axis(k), log.dt)?;
         let (a, aa) = white_density(&log.accel_axis(k), log.dt)?;
+        out.arw[k] = g;
+        out.vrw[k] = a;
+        out.from_allan &= ga && aa;
+    }
+    Ok(out)
+}
+
+/// Samples of a span that [`noise_from_prefix`] reads by default: 2^18 (21.8 min at
+/// 200 Hz, 12.6 MB of axis columns). White noise dominates the Allan deviation at short
+/// τ; its −1/2-slope fit from N samples has a relative error ≈ 1/√N at τ = dt (0.2 %
+/// here), so a longer span adds memory, not accuracy, to the white-noise density.
+pub const NOISE_PREFIX_SAMPLES: usize = 1 << 18;
+
+/// [`noise_from_data`] on the first `cap` samples of a span (interval `dt`, s), in memory
+/// bounded by `cap`: identical to `noise_from_data` when the span has at most `cap`
+/// samples. Errors as [`white_density`].
+pub fn noise_from_prefix<'a, I>(samples: I, dt: f64, cap: usize) -> Result<DataNoise, AlignError>
+where
+    I: IntoIterator<Item = &'a taraz_imu::ImuSample>,
+{
+    let mut cols: [Vec<f64>; 6] = Default::default();
+    for s in samples.into_iter().take(cap) {
+        for k in 0..3 {
+            cols[k].push(s.gyro[k]);
+            cols[k + 3].push(s.accel[k]);
+        }
+    }
+    let mut out = DataNoise {
+        arw: [0.0; 3],
+        vrw: [0.0; 3],
+        from_allan: true,
+    };
+    for k in 0..3 {
+        let (g, ga) = white_density(&cols[k], dt)?;
+        let (a, aa) = white_density(&cols[k + 3], dt)?;
         out.arw[k] = g;
         out.vrw[k] = a;
         out.from_allan &= ga && aa;
@@ -297,11 +333,7 @@ pub fn raise_priors_to_data(cfg: &mut AlignConfig, log: &ImuLog) {
             .iter()
             .fold(nalgebra::Vector3::zeros(), |a, x| a + x.accel)
             / k;
-        let gyro = w
-            .iter()
-            .map(|x| (x.abs() - omega).max(0.0))
-            .fold(0.0, f64::max);
-        (gyro, (f.norm() - g).abs())
+        bias_floors(&w, &f, omega, g)
     };
     let spans: Vec<(f64, f64)> = match detect_static(log, &DetectorOptions::default()) {
         Ok(r) if !r.disturbed.is_empty() && !r.quiet.is_empty() => r
@@ -312,6 +344,43 @@ pub fn raise_priors_to_data(cfg: &mut AlignConfig, log: &ImuLog) {
         _ if log.samples.is_empty() => return,
         _ => vec![floors(&log.samples)],
     };
+    raise_to_floors(cfg, &spans);
+}
+
+/// Lower bounds (gyro, accelerometer) on the bias size from the means of an at-rest span.
+fn bias_floors(w: &Vector3<f64>, f: &Vector3<f64>, omega: f64, g: f64) -> (f64, f64) {
+    let gyro = w
+        .iter()
+        .map(|x| (x.abs() - omega).max(0.0))
+        .fold(0.0, f64::max);
+    (gyro, (f.norm() - g).abs())
+}
+
+/// [`raise_priors_to_data`] from a one-pass [`StreamSummary`] of the log (interval `dt`,
+/// s): the quiet spans of [`detect_static_summary`] and their merged means, so the
+/// priors equal the in-memory ones to the rounding of the running means. Falls back to
+/// the whole-stream means when the detector cannot run on these blocks.
+pub fn raise_priors_to_summary(cfg: &mut AlignConfig, summary: &StreamSummary, dt: f64) {
+    let omega = cfg.earth.omega_ie;
+    let g = cfg.earth.gravity(cfg.position.lat, cfg.position.height);
+    let Some(total) = summary.total() else {
+        return;
+    };
+    let floors = |b: &BlockStats| bias_floors(&b.mean_gyro, &b.mean_accel, omega, g);
+    let spans: Vec<(f64, f64)> =
+        match detect_static_summary(summary, dt, &DetectorOptions::default()) {
+            Ok(r) if !r.disturbed.is_empty() && !r.quiet.is_empty() => r
+                .quiet
+                .iter()
+                .filter_map(|q| summary.span_stats(q.first, q.end))
+                .map(|b| floors(&b))
+                .collect(),
+            _ => vec![floors(total)],
+        };
+    raise_to_floors(cfg, &spans);
+}
+
+fn raise_to_floors(cfg: &mut AlignConfig, spans: &[(f64, f64)]) {
     let gyro_floor = spans.iter().map(|s| s.0).fold(0.0, f64::max);
     let accel_floor = spans.iter().map(|s| s.1).fold(0.0, f64::max);
     if gyro_floor.is_finite() && gyro_floor > cfg.priors.gyro_bias {
@@ -441,6 +510,45 @@ pub fn diff_density(log: &ImuLog) -> (f64, f64) {
 /// `omega_ie` the Earth rate (rad/s), `gravity` the site's normal gravity (m/s²).
 pub fn estimate_grade(log: &ImuLog, omega_ie: f64, gravity: f64) -> GradeEstimate {
     let (arw, vrw) = diff_density(log);
+    let (w, f) = (
+        log.mean_gyro().unwrap_or_default(),
+        log.mean_accel().unwrap_or_default(),
+    );
+    grade_from(arw, vrw, &w, &f, log.duration(), omega_ie, gravity)
+}
+
+/// [`diff_density`] from a one-pass [`StreamSummary`] (interval `dt`, s): bit-identical
+/// (the same sums in the same order).
+pub fn diff_density_summary(summary: &StreamSummary, dt: f64) -> (f64, f64) {
+    let n = summary.len().max(2) as f64 - 1.0;
+    let (g, a) = summary.diff2_axes();
+    let d = |v: Vector3<f64>| (v.max() / (2.0 * n)).sqrt() * dt.sqrt();
+    (d(g), d(a))
+}
+
+/// [`estimate_grade`] from a one-pass [`StreamSummary`] (interval `dt`, s):
+/// bit-identical to the in-memory estimate.
+pub fn estimate_grade_summary(
+    summary: &StreamSummary,
+    dt: f64,
+    omega_ie: f64,
+    gravity: f64,
+) -> GradeEstimate {
+    let (arw, vrw) = diff_density_summary(summary, dt);
+    let (w, f) = summary.means().unwrap_or_default();
+    let duration = summary.total().map_or(0.0, |t| t.t[1] - t.t[0] + dt);
+    grade_from(arw, vrw, &w, &f, duration, omega_ie, gravity)
+}
+
+fn grade_from(
+    arw: f64,
+    vrw: f64,
+    w: &Vector3<f64>,
+    f: &Vector3<f64>,
+    duration: f64,
+    omega_ie: f64,
+    gravity: f64,
+) -> GradeEstimate {
     let presets: Vec<(Grade, f64, f64)> = Grade::ALL
         .iter()
         .map(|&g| {
@@ -456,15 +564,11 @@ pub fn estimate_grade(log: &ImuLog, omega_ie: f64, gravity: f64) -> GradeEstimat
         }
     }
     let omega = omega_ie;
-    let (w, f) = (
-        log.mean_gyro().unwrap_or_default(),
-        log.mean_accel().unwrap_or_default(),
-    );
     let gyro_bias_floor = w
         .iter()
         .map(|x| (x.abs() - omega).max(0.0))
         .fold(0.0, f64::max);
-    let noise = arw / log.duration().max(1e-9).sqrt();
+    let noise = arw / duration.max(1e-9).sqrt();
     let by_bias = presets
         .iter()
         .find(|p| 5.0 * p.2 >= gyro_bias_floor - 3.0 * noise)

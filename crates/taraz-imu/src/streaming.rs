@@ -8,6 +8,8 @@
 //! exactly into windows (Chan et al. pairwise update of mean and sum of squares), so the
 //! window statistics equal the two-pass values to rounding (tested).
 
+use std::collections::VecDeque;
+
 use nalgebra::Vector3;
 
 use crate::error::ImuError;
@@ -120,12 +122,84 @@ impl BlockStats {
     }
 }
 
+/// Running output-resolution state of the six channels (gyro x, y, z, accel x, y, z): the
+/// streaming form of [`crate::detect::resolution`].
+#[derive(Debug, Clone, PartialEq)]
+struct StepTracker {
+    last: Option<[f64; 6]>,
+    steps: usize,
+    zeros: [usize; 6],
+    q: [f64; 6],
+    whole: [bool; 6],
+}
+
+/// `d` is a whole multiple of `q` (relative 1e-6, as in [`crate::detect::resolution`]).
+fn whole_multiple(d: f64, q: f64) -> bool {
+    let k = d / q;
+    (k - k.round()).abs() <= 1e-6 * k.max(1.0)
+}
+
+impl StepTracker {
+    fn new() -> Self {
+        StepTracker {
+            last: None,
+            steps: 0,
+            zeros: [0; 6],
+            q: [f64::INFINITY; 6],
+            whole: [true; 6],
+        }
+    }
+
+    fn push(&mut self, s: &ImuSample) {
+        let v = [
+            s.gyro.x, s.gyro.y, s.gyro.z, s.accel.x, s.accel.y, s.accel.z,
+        ];
+        if let Some(prev) = self.last {
+            self.steps += 1;
+            for i in 0..6 {
+                let d = (v[i] - prev[i]).abs();
+                if d == 0.0 {
+                    self.zeros[i] += 1;
+                } else if d < self.q[i] {
+                    // every earlier step is a multiple of the old minimum; it stays one
+                    // of the new minimum when the old minimum is
+                    if self.q[i].is_finite() {
+                        self.whole[i] &= whole_multiple(self.q[i], d);
+                    }
+                    self.q[i] = d;
+                } else {
+                    self.whole[i] &= whole_multiple(d, self.q[i]);
+                }
+            }
+        }
+        self.last = Some(v);
+    }
+
+    fn resolution(&self, offset: usize) -> Vector3<f64> {
+        Vector3::from_fn(|i, _| {
+            let j = i + offset;
+            if !self.q[j].is_finite() || self.zeros[j] * 20 < self.steps || !self.whole[j] {
+                0.0
+            } else {
+                self.q[j]
+            }
+        })
+    }
+}
+
 /// One-pass summary of a stream: per-block statistics and the whole-stream statistics.
 #[derive(Debug, Clone, PartialEq)]
 pub struct StreamSummary {
     block_len: usize,
     blocks: Vec<BlockStats>,
     total: Option<BlockStats>,
+    /// The last `3 × block_len + 1` samples (the detector's final, unaligned window, the
+    /// sample before it and the partial block before that).
+    tail: VecDeque<ImuSample>,
+    steps: StepTracker,
+    /// Plain running sums in sample order (the in-memory reductions' order, so the
+    /// results are bit-identical): Σω, Σf, per-axis Σ(Δω)², Σ(Δf)².
+    sums: [Vector3<f64>; 4],
 }
 
 impl StreamSummary {
@@ -138,6 +212,9 @@ impl StreamSummary {
             block_len,
             blocks: Vec::new(),
             total: None,
+            tail: VecDeque::with_capacity(3 * block_len + 1),
+            steps: StepTracker::new(),
+            sums: [Vector3::zeros(); 4],
         })
     }
 
@@ -164,6 +241,115 @@ impl StreamSummary {
             Some(b) if b.n < self.block_len => b.push(s),
             _ => self.blocks.push(BlockStats::start(index, s)),
         }
+        self.sums[0] += s.gyro;
+        self.sums[1] += s.accel;
+        if let Some(prev) = self.tail.back() {
+            self.sums[2] += (s.gyro - prev.gyro).map(|x| x * x);
+            self.sums[3] += (s.accel - prev.accel).map(|x| x * x);
+        }
+        if self.tail.len() > 3 * self.block_len {
+            self.tail.pop_front();
+        }
+        self.tail.push_back(*s);
+        self.steps.push(s);
+    }
+
+    /// Statistics of the last `2 × block_len` samples (`None` while fewer were seen): the
+    /// detector's last window when the length is not a whole number of hops.
+    pub fn tail_window(&self) -> Option<BlockStats> {
+        let w = 2 * self.block_len;
+        if self.tail.len() < w {
+            return None;
+        }
+        let first = self.len() - w;
+        let mut it = self.tail.iter().skip(self.tail.len() - w);
+        let mut b = BlockStats::start(first, it.next()?);
+        for s in it {
+            b.push(s);
+        }
+        Some(b)
+    }
+
+    /// Time (s) of sample `i` when the summary holds it: the first or last sample of a
+    /// block, or one of the last `3 × block_len + 1` samples; else `None`.
+    pub fn time_of(&self, i: usize) -> Option<f64> {
+        let tail_first = self.len() - self.tail.len();
+        let bl = self.block_len;
+        if (tail_first..self.len()).contains(&i) {
+            Some(self.tail[i - tail_first].t)
+        } else if i.is_multiple_of(bl) {
+            self.blocks.get(i / bl).map(|b| b.t[0])
+        } else if (i + 1).is_multiple_of(bl) {
+            self.blocks.get(i / bl).map(|b| b.t[1])
+        } else {
+            None
+        }
+    }
+
+    /// Statistics of samples `first..end` (`None` when empty or not held): `first` a
+    /// block start or among the last samples kept, `end` a block start, the stream's end
+    /// or among the last samples kept (every detector interval bound qualifies).
+    pub fn span_stats(&self, first: usize, end: usize) -> Option<BlockStats> {
+        if first >= end || end > self.len() {
+            return None;
+        }
+        let bl = self.block_len;
+        let tail_first = self.len() - self.tail.len();
+        let from_tail = |a: usize, b: usize| -> Option<BlockStats> {
+            let mut it = self.tail.range(a - tail_first..b - tail_first);
+            let mut s = BlockStats::start(a, it.next()?);
+            for x in it {
+                s.push(x);
+            }
+            Some(s)
+        };
+        if first >= tail_first {
+            return from_tail(first, end);
+        }
+        if !first.is_multiple_of(bl) {
+            return None;
+        }
+        let (b0, b1) = (first / bl, end / bl);
+        if end == self.len() {
+            return self.window(b0, self.blocks.len() - b0);
+        }
+        let head = if b1 > b0 {
+            self.window(b0, b1 - b0)
+        } else {
+            None
+        };
+        let rest_first = b1 * bl;
+        if rest_first == end {
+            return head;
+        }
+        if rest_first < tail_first.max(first) {
+            return None;
+        }
+        let rest = from_tail(rest_first.max(first), end)?;
+        Some(match head {
+            Some(h) => h.merge(&rest),
+            None => rest,
+        })
+    }
+
+    /// Whole-stream means (ω̄ rad/s, f̄ m/s²) as plain sums / n: bit-identical to
+    /// [`crate::ImuLog::mean_gyro`] and `mean_accel` on the same samples.
+    pub fn means(&self) -> Option<(Vector3<f64>, Vector3<f64>)> {
+        let n = self.len();
+        (n > 0).then(|| (self.sums[0] / n as f64, self.sums[1] / n as f64))
+    }
+
+    /// Per-axis sums of squared first differences over the whole stream, (Σ(Δω)²,
+    /// Σ(Δf)²), summed in sample order.
+    pub fn diff2_axes(&self) -> (Vector3<f64>, Vector3<f64>) {
+        (self.sums[2], self.sums[3])
+    }
+
+    /// Output resolution of the gyro (`gyro = true`) or accelerometer axes, as
+    /// [`crate::detect::resolution`] on the whole stream (equal unless a step sits at its
+    /// relative 1e-6 tolerance).
+    pub fn resolution(&self, gyro: bool) -> Vector3<f64> {
+        self.steps.resolution(if gyro { 0 } else { 3 })
     }
 
     /// Samples seen.
