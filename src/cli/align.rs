@@ -25,7 +25,7 @@ use taraz_sins::Attitude;
 
 use super::align_output::{plot_data, print_report, to_json, Context, Outcome, Truth};
 use super::cli_error::{require_extension, CliError};
-use super::common::{attitude_deg, finite_in, limits, positive_up_to};
+use super::common::{attitude_deg, finite_in, limits, parse_window, positive_up_to};
 pub use super::log_args::LogArgs;
 use super::outputs::{check_distinct, Outputs};
 use super::plot;
@@ -131,26 +131,6 @@ fn parse_triple(text: &str, what: &str) -> Result<[f64; 3], CliError> {
             .ok_or_else(|| CliError::usage(format!("{what}: '{p}' is not a finite number")))?;
     }
     Ok(out)
-}
-
-fn parse_window(text: &str) -> Result<(f64, f64), CliError> {
-    let (a, b) = text.split_once(':').ok_or_else(|| {
-        CliError::usage(format!("--window '{text}' must be START:END in seconds"))
-    })?;
-    let parse = |s: &str| {
-        s.trim()
-            .parse::<f64>()
-            .ok()
-            .filter(|v| v.is_finite())
-            .ok_or_else(|| CliError::usage(format!("--window: '{s}' is not a number of seconds")))
-    };
-    let (a, b) = (parse(a)?, parse(b)?);
-    if b <= a {
-        return Err(CliError::usage(format!(
-            "--window {text}: END must be after START"
-        )));
-    }
-    Ok((a, b))
 }
 
 /// The span(s) of the log chosen for the static methods.

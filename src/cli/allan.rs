@@ -12,7 +12,7 @@ use taraz_imu::allan::{allan_log, AllanCurve, AllanOptions, NoiseFit};
 use taraz_imu::spec::units::{DEG, DEG_PER_H, MICRO_G};
 
 use super::cli_error::{require_extension, CliError};
-use super::common::{count_in, limits};
+use super::common::{count_in, limits, parse_window};
 use super::log_args::LogArgs;
 use super::outputs::{check_distinct, Outputs};
 use super::plot::{self, AllanPlot, AllanSeries};
@@ -40,27 +40,6 @@ pub struct AllanArgs {
     /// imu.yaml keys; continuous-time densities in SI, largest axis; see docs/cli.md).
     #[arg(long, value_name = "FILE")]
     pub yaml: Option<PathBuf>,
-}
-
-/// `START:END` in seconds (END > START).
-fn parse_window(text: &str) -> Result<(f64, f64), CliError> {
-    let (a, b) = text.split_once(':').ok_or_else(|| {
-        CliError::usage(format!("--window '{text}' must be START:END in seconds"))
-    })?;
-    let parse = |s: &str| {
-        s.trim()
-            .parse::<f64>()
-            .ok()
-            .filter(|v| v.is_finite())
-            .ok_or_else(|| CliError::usage(format!("--window: '{s}' is not a number of seconds")))
-    };
-    let (a, b) = (parse(a)?, parse(b)?);
-    if b <= a {
-        return Err(CliError::usage(format!(
-            "--window {text}: END must be after START"
-        )));
-    }
-    Ok((a, b))
 }
 
 /// The samples of `log` with `a <= t <= b`; a usage error naming the log's span when fewer

@@ -1,5 +1,6 @@
 //! Options shared by the scenario subcommands.
 
+use super::cli_error::CliError;
 use clap::{Args, ValueEnum};
 use nalgebra::Vector3;
 use taraz_imu::units::{ARCSEC, DEG_PER_H, MICRO_G as UG};
@@ -220,6 +221,27 @@ pub fn attitude_deg(s: &str) -> Result<String, String> {
         finite_in(lo, hi, "degrees")(p).map_err(|e| format!("{name} '{p}': {e}"))?;
     }
     Ok(s.to_string())
+}
+
+/// A `--window START:END` in seconds (finite, END > START).
+pub fn parse_window(text: &str) -> Result<(f64, f64), CliError> {
+    let (a, b) = text.split_once(':').ok_or_else(|| {
+        CliError::usage(format!("--window '{text}' must be START:END in seconds"))
+    })?;
+    let parse = |s: &str| {
+        s.trim()
+            .parse::<f64>()
+            .ok()
+            .filter(|v| v.is_finite())
+            .ok_or_else(|| CliError::usage(format!("--window: '{s}' is not a number of seconds")))
+    };
+    let (a, b) = (parse(a)?, parse(b)?);
+    if b <= a {
+        return Err(CliError::usage(format!(
+            "--window {text}: END must be after START"
+        )));
+    }
+    Ok((a, b))
 }
 
 #[cfg(test)]

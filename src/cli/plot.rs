@@ -6,6 +6,7 @@
 use std::path::Path;
 use std::sync::Once;
 
+use plotters::coord::types::RangedCoordf64;
 use plotters::coord::Shift;
 use plotters::prelude::*;
 use plotters::style::FontStyle;
@@ -210,6 +211,32 @@ const PALETTE: [RGBColor; 3] = [
     RGBColor(44, 160, 44),
 ];
 
+/// A time-series chart on `area` titled and labelled from `s`, over the given x (s) and
+/// y ranges: the axes every alignment panel shares.
+fn time_chart<'a, DB: DrawingBackend>(
+    area: &'a DrawingArea<DB, Shift>,
+    s: &Series,
+    (x0, x1): (f64, f64),
+    (y0, y1): (f64, f64),
+) -> Result<ChartContext<'a, DB, Cartesian2d<RangedCoordf64, RangedCoordf64>>, DrawErr> {
+    let mut chart = ChartBuilder::on(area)
+        .caption(&s.title, ("sans-serif", 18))
+        .margin(8)
+        .x_label_area_size(36)
+        .y_label_area_size(70)
+        .build_cartesian_2d(x0..x1, y0..y1)
+        .map_err(de)?;
+    chart
+        .configure_mesh()
+        .x_desc("time (s)")
+        .y_desc(s.unit.as_str())
+        .label_style(("sans-serif", 13))
+        .light_line_style(RGBColor(235, 235, 235))
+        .draw()
+        .map_err(de)?;
+    Ok(chart)
+}
+
 fn draw_series_panel<DB: DrawingBackend>(
     area: &DrawingArea<DB, Shift>,
     t: &[f64],
@@ -228,21 +255,7 @@ fn draw_series_panel<DB: DrawingBackend>(
     }
     let (y0, y1) = range_of(ys.iter());
     let (x0, x1) = range_of(t[..n].iter());
-    let mut chart = ChartBuilder::on(area)
-        .caption(&s.title, ("sans-serif", 18))
-        .margin(8)
-        .x_label_area_size(36)
-        .y_label_area_size(70)
-        .build_cartesian_2d(x0..x1, y0..y1)
-        .map_err(de)?;
-    chart
-        .configure_mesh()
-        .x_desc("time (s)")
-        .y_desc(s.unit.as_str())
-        .label_style(("sans-serif", 13))
-        .light_line_style(RGBColor(235, 235, 235))
-        .draw()
-        .map_err(de)?;
+    let mut chart = time_chart(area, s, (x0, x1), (y0, y1))?;
     let band: Vec<(f64, f64)> = (0..n)
         .map(|i| (t[i], upper[i].min(y1).max(y0)))
         .chain((0..n).rev().map(|i| (t[i], lower[i].min(y1).max(y0))))
@@ -325,21 +338,7 @@ fn draw_methods_panel<DB: DrawingBackend>(
     }
     let (y0, y1) = range_of(ys.iter());
     let (x0, x1) = range_of(xs.iter());
-    let mut chart = ChartBuilder::on(area)
-        .caption(&first.title, ("sans-serif", 18))
-        .margin(8)
-        .x_label_area_size(36)
-        .y_label_area_size(70)
-        .build_cartesian_2d(x0..x1, y0..y1)
-        .map_err(de)?;
-    chart
-        .configure_mesh()
-        .x_desc("time (s)")
-        .y_desc(first.unit.as_str())
-        .label_style(("sans-serif", 13))
-        .light_line_style(RGBColor(235, 235, 235))
-        .draw()
-        .map_err(de)?;
+    let mut chart = time_chart(area, first, (x0, x1), (y0, y1))?;
     for (k, (name, t, s)) in items.iter().enumerate() {
         let c = METHOD_COLORS[k % METHOD_COLORS.len()];
         let n = t.len().min(s.center.len()).min(s.sigma.len());
