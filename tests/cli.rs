@@ -978,14 +978,18 @@ fn align_with_a_calibration_file() {
     assert!(String::from_utf8_lossy(&out.stderr).contains("--calibration"));
 }
 
-/// Runs `taraz ARGS` with stdout a pipe whose read end is closed before the first write;
-/// returns the exit status and stderr.
+/// Runs `taraz ARGS` with stdout a pipe whose read end is closed before the first write
+/// and TMPDIR set to `tmp`; returns the exit status and stderr.
 #[cfg(unix)]
-fn run_with_closed_stdout(args: &[&std::ffi::OsStr]) -> (std::process::ExitStatus, String) {
+fn run_with_closed_stdout(
+    args: &[&std::ffi::OsStr],
+    tmp: &Path,
+) -> (std::process::ExitStatus, String) {
     use std::io::Read;
     use std::process::Stdio;
     let mut child = std::process::Command::new(env!("CARGO_BIN_EXE_taraz"))
         .args(args)
+        .env("TMPDIR", tmp)
         .stdout(Stdio::piped())
         .stderr(Stdio::piped())
         .spawn()
@@ -1017,7 +1021,13 @@ fn a_closed_stdout_ends_quietly_by_sigpipe_not_a_panic() {
         align,
         align_json,
     ] {
-        let (status, err) = run_with_closed_stdout(&args);
+        // The process dies by SIGPIPE while copying `--json -` out of its temporary file:
+        // that file must not be left behind (it was, in $TMPDIR, before its name was
+        // removed at staging).
+        let tmp = TempDir::new().unwrap();
+        let (status, err) = run_with_closed_stdout(&args, tmp.path());
+        let left: Vec<_> = fs::read_dir(tmp.path()).unwrap().collect();
+        assert!(left.is_empty(), "{args:?}: left in TMPDIR: {left:?}");
         assert_ne!(status.code(), Some(101), "{args:?}: {err}");
         assert!(!err.contains("panicked"), "{args:?}: {err}");
         // SIGPIPE is 13 on Linux and macOS.

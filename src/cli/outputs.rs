@@ -146,11 +146,22 @@ enum Dest {
     Replace(PathBuf),
 }
 
+/// A staged output's content.
+#[derive(Debug)]
+enum Held {
+    /// For a rename into place: the temporary keeps its name until then.
+    Named(NamedTempFile),
+    /// For stdout or an in-place target: the temporary's name is already removed (the
+    /// open file stays readable), so a process killed while copying it out (SIGPIPE on a
+    /// closed stdout) leaves nothing behind.
+    Unnamed(fs::File),
+}
+
 #[derive(Debug)]
 struct Staged {
     dest: Dest,
     shown: String,
-    tmp: NamedTempFile,
+    tmp: Held,
 }
 
 /// Outputs of one command, staged and then committed together.
@@ -226,6 +237,16 @@ impl Outputs {
         fill(&mut tmp)?;
         tmp.flush().map_err(cannot)?;
         tmp.as_file().sync_all().map_err(cannot)?;
+        let tmp = if matches!(dest, Dest::Replace(_)) {
+            Held::Named(tmp)
+        } else {
+            let mut registry = live();
+            let path = tmp.path().to_path_buf();
+            // `into_file` removes the name and keeps the open file.
+            let file = tmp.into_file();
+            registry.retain(|q| *q != path);
+            Held::Unnamed(file)
+        };
         self.staged.push(Staged { dest, shown, tmp });
         Ok(())
     }
@@ -253,19 +274,23 @@ impl Outputs {
             .staged
             .into_iter()
             .partition(|s| !matches!(s.dest, Dest::Replace(_)));
-        for mut s in in_place {
+        for s in in_place {
             let shown = s.shown.clone();
             let cannot = |e: io::Error| CliError::usage(format!("cannot write {shown}: {e}"));
-            s.tmp.rewind().map_err(cannot)?;
+            let mut file = match s.tmp {
+                Held::Unnamed(f) => f,
+                Held::Named(t) => t.into_file(),
+            };
+            file.rewind().map_err(cannot)?;
             match &s.dest {
                 Dest::Stdout => {
                     let mut out = io::stdout().lock();
-                    io::copy(&mut s.tmp, &mut out).map_err(cannot)?;
+                    io::copy(&mut file, &mut out).map_err(cannot)?;
                     out.flush().map_err(cannot)?;
                 }
                 Dest::InPlace(p) => {
                     let mut out = fs::OpenOptions::new().write(true).open(p).map_err(cannot)?;
-                    io::copy(&mut s.tmp, &mut out).map_err(cannot)?;
+                    io::copy(&mut file, &mut out).map_err(cannot)?;
                     out.flush().map_err(cannot)?;
                 }
                 Dest::Replace(_) => unreachable!("partitioned above"),
@@ -278,9 +303,11 @@ impl Outputs {
             let Dest::Replace(p) = &s.dest else {
                 unreachable!("partitioned above")
             };
-            let tmp_path = s.tmp.path().to_path_buf();
-            s.tmp
-                .persist(p)
+            let Held::Named(tmp) = s.tmp else {
+                unreachable!("a replaced target keeps its temporary's name")
+            };
+            let tmp_path = tmp.path().to_path_buf();
+            tmp.persist(p)
                 .map_err(|e| CliError::usage(format!("cannot write {}: {}", s.shown, e.error)))?;
             registry.retain(|q| *q != tmp_path);
         }
