@@ -7,40 +7,21 @@
 use std::fs;
 use std::path::{Path, PathBuf};
 
-use assert_cmd::Command;
 use serde_json::Value;
 use tempfile::TempDir;
 
-fn taraz() -> Command {
-    Command::cargo_bin("taraz").unwrap()
+mod common;
+use common::{taraz, write_log, SITE};
+
+/// The test scenario: 120 s at 50 Hz with biases.
+fn scenario() -> String {
+    common::scenario("test-paper-short", 120.0, 7, true)
 }
-
-const SCENARIO: &str = r#"
-name = "test-paper-short"
-duration_s = 120.0
-rate_hz = 50.0
-seed = 7
-[position]
-lat_deg = 34.35
-lon_deg = 58.68
-height_m = 1000.0
-[attitude]
-roll_deg = 1.0
-pitch_deg = -2.0
-yaw_deg = 30.0
-[errors]
-arw_deg_sqrt_h = 0.05
-vrw_m_s_sqrt_h = 0.05
-accel_bias_ug = [250.0, -200.0, -250.0]
-gyro_bias_deg_h = [2.0, 1.5, 2.5]
-"#;
-
-const SITE: [&str; 6] = ["--lat", "34.35", "--lon", "58.68", "--height", "1000"];
 
 /// Simulates the test scenario into `dir`; returns (log, truth JSON) paths.
 fn simulate(dir: &Path, extra: &[&str], name: &str) -> (PathBuf, PathBuf) {
     let sc = dir.join("scenario.toml");
-    fs::write(&sc, SCENARIO).unwrap();
+    fs::write(&sc, scenario()).unwrap();
     let log = dir.join(name);
     let truth = dir.join(format!("{name}.truth.json"));
     taraz()
@@ -432,7 +413,7 @@ fn missing_files_and_bad_scenarios_exit_2_without_partial_output() {
     assert!(String::from_utf8_lossy(&out.stderr).contains("cannot open"));
     // Scenario with a typo'd key: TOML error names it; no log written.
     let sc = dir.path().join("bad.toml");
-    fs::write(&sc, SCENARIO.replace("rate_hz", "rate_hzz")).unwrap();
+    fs::write(&sc, scenario().replace("rate_hz", "rate_hzz")).unwrap();
     let log = dir.path().join("log.csv");
     let out = taraz()
         .args(["simulate", "--scenario"])
@@ -447,7 +428,7 @@ fn missing_files_and_bad_scenarios_exit_2_without_partial_output() {
     assert!(err.contains("rate_hzz") || err.contains("rate_hz"), "{err}");
     assert!(!log.exists());
     // Out-of-range simulator parameter (negative rate).
-    fs::write(&sc, SCENARIO.replace("rate_hz = 50.0", "rate_hz = -5.0")).unwrap();
+    fs::write(&sc, scenario().replace("rate_hz = 50.0", "rate_hz = -5.0")).unwrap();
     let out = taraz()
         .args(["simulate", "--scenario"])
         .arg(&sc)
@@ -459,7 +440,7 @@ fn missing_files_and_bad_scenarios_exit_2_without_partial_output() {
     assert!(String::from_utf8_lossy(&out.stderr).contains("rate_hz"));
     assert!(!log.exists());
     // Unwritable output (directory does not exist): exit 2, nothing left.
-    fs::write(&sc, SCENARIO).unwrap();
+    fs::write(&sc, scenario()).unwrap();
     let out = taraz()
         .args(["simulate", "--scenario"])
         .arg(&sc)
@@ -627,7 +608,8 @@ fn disturbed_log_is_refused_whole_and_aligned_on_its_quiet_span() {
     let sc = dir.path().join("bumped.toml");
     // The test scenario with a 10 s sway burst (someone bumps the table) at 100..110 s.
     let text = format!(
-        "{SCENARIO}\n[[sway]]\namplitude_deg = [0.5, 0.3, 0.2]\nperiod_s = [2.0, 3.0, 5.0]\nstart_s = 100.0\nend_s = 110.0\n"
+        "{}\n[[sway]]\namplitude_deg = [0.5, 0.3, 0.2]\nperiod_s = [2.0, 3.0, 5.0]\nstart_s = 100.0\nend_s = 110.0\n",
+        scenario()
     );
     fs::write(&sc, text).unwrap();
     let log = dir.path().join("bumped.csv");
@@ -829,12 +811,6 @@ fn consumer_spec() -> taraz_imu::ImuErrorSpec {
         gyro,
         accel,
     }
-}
-
-fn write_log(path: &Path, log: &taraz_imu::ImuLog) {
-    let mut buf = Vec::new();
-    taraz_imu::io::write_csv(&mut buf, log, taraz_imu::DataForm::Rate).unwrap();
-    fs::write(path, buf).unwrap();
 }
 
 /// `taraz calibrate` on a simulated 24-pose log (1000 ppm scale errors, 10 mg biases):

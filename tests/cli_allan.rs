@@ -4,36 +4,16 @@
 use std::fs;
 use std::path::{Path, PathBuf};
 
-use assert_cmd::Command;
 use serde_json::Value;
 use tempfile::TempDir;
 
-fn taraz() -> Command {
-    Command::cargo_bin("taraz").unwrap()
-}
-
-// 400 s at 50 Hz, white noise only: ARW 0.05 °/√h, VRW 0.05 m/s/√h
-const SCENARIO: &str = r#"
-name = "allan-white"
-duration_s = 400.0
-rate_hz = 50.0
-seed = 3
-[position]
-lat_deg = 34.35
-lon_deg = 58.68
-height_m = 1000.0
-[attitude]
-roll_deg = 1.0
-pitch_deg = -2.0
-yaw_deg = 30.0
-[errors]
-arw_deg_sqrt_h = 0.05
-vrw_m_s_sqrt_h = 0.05
-"#;
+mod common;
+use common::taraz;
 
 fn simulate(dir: &Path) -> PathBuf {
     let sc = dir.join("scenario.toml");
-    fs::write(&sc, SCENARIO).unwrap();
+    // 400 s at 50 Hz, white noise only: ARW 0.05 °/√h, VRW 0.05 m/s/√h
+    fs::write(&sc, common::scenario("allan-white", 400.0, 3, false)).unwrap();
     let log = dir.join("log.csv");
     taraz()
         .arg("simulate")

@@ -9,7 +9,6 @@
 //! working directory that is byte for byte what it was: inputs unchanged, pre-existing
 //! outputs unchanged, no new file, no temporary.
 
-use std::collections::BTreeMap;
 use std::ffi::OsString;
 use std::fs;
 use std::path::Path;
@@ -17,51 +16,16 @@ use std::process::{Command, Output};
 
 use tempfile::TempDir;
 
-const TARAZ: &str = env!("CARGO_BIN_EXE_taraz");
+mod common;
+use common::{snapshot, SITE, TARAZ};
 
-/// A short static scenario (60 s at 50 Hz) for the log of the catalogue.
-const SCENARIO: &str = r#"
-name = "catalogue"
-duration_s = 60.0
-rate_hz = 50.0
-seed = 3
-[position]
-lat_deg = 34.35
-lon_deg = 58.68
-height_m = 1000.0
-[attitude]
-roll_deg = 1.0
-pitch_deg = -2.0
-yaw_deg = 30.0
-[errors]
-arw_deg_sqrt_h = 0.05
-vrw_m_s_sqrt_h = 0.05
-accel_bias_ug = [250.0, -200.0, -250.0]
-gyro_bias_deg_h = [2.0, 1.5, 2.5]
-"#;
+/// A short static scenario (60 s at 50 Hz, biases) for the log of the catalogue.
+fn scenario() -> String {
+    common::scenario("catalogue", 60.0, 3, true)
+}
 
 /// Content of the pre-existing outputs: an error must leave them as they are.
 const PREVIOUS: &str = "previous content\n";
-
-/// Every file of `dir` (recursively) with its bytes.
-fn snapshot(dir: &Path) -> BTreeMap<String, Vec<u8>> {
-    let mut m = BTreeMap::new();
-    let mut stack = vec![dir.to_path_buf()];
-    while let Some(d) = stack.pop() {
-        for e in fs::read_dir(&d).unwrap() {
-            let e = e.unwrap();
-            let p = e.path();
-            let name = p.strip_prefix(dir).unwrap().to_string_lossy().into_owned();
-            if e.file_type().unwrap().is_dir() {
-                m.insert(format!("{name}/"), Vec::new());
-                stack.push(p);
-            } else {
-                m.insert(name, fs::read(&p).unwrap());
-            }
-        }
-    }
-    m
-}
 
 /// The catalogue's working directory: `log.csv` (a good static log), its truth
 /// `truth.json`, `scenario.toml`, `const.csv` (a log without noise), `hard.csv` (a hard
@@ -69,7 +33,7 @@ fn snapshot(dir: &Path) -> BTreeMap<String, Vec<u8>> {
 fn workdir() -> TempDir {
     let dir = TempDir::new().unwrap();
     let d = dir.path();
-    fs::write(d.join("scenario.toml"), SCENARIO).unwrap();
+    fs::write(d.join("scenario.toml"), scenario()).unwrap();
     let out = Command::new(TARAZ)
         .current_dir(d)
         .args(["simulate", "--scenario", "scenario.toml", "-o", "log.csv"])
@@ -94,8 +58,6 @@ fn workdir() -> TempDir {
     fs::write(d.join("out.png"), PREVIOUS).unwrap();
     dir
 }
-
-const SITE: [&str; 6] = ["--lat", "34.35", "--lon", "58.68", "--height", "1000"];
 
 /// One class: a command line (run in the working directory), the expected status and
 /// the words the one-line message must contain.
@@ -674,7 +636,7 @@ fn an_interrupt_removes_the_temporaries_and_ends_by_the_signal() {
     let dir = TempDir::new().unwrap();
     let d = dir.path();
     // 2 h at 500 Hz: 3.6 million rows (≈ 300 MB), far longer than the wait below.
-    let long = SCENARIO
+    let long = scenario()
         .replace("duration_s = 60.0", "duration_s = 7200.0")
         .replace("rate_hz = 50.0", "rate_hz = 500.0");
     fs::write(d.join("long.toml"), long).unwrap();

@@ -2,7 +2,6 @@
 //! three static positions (headings 30°, 210°, 120°; 120 s each, 20-s turns about the
 //! vertical; tactical grade, lat 45°) written as CSV.
 
-use std::fs;
 use std::path::Path;
 
 use assert_cmd::Command;
@@ -31,11 +30,8 @@ fn positions_log(n_poses: usize) -> ImuLog {
         .log
 }
 
-fn write_log(path: &Path, log: &ImuLog) {
-    let mut buf = Vec::new();
-    taraz_imu::io::write_csv(&mut buf, log, taraz_imu::DataForm::Rate).unwrap();
-    fs::write(path, buf).unwrap();
-}
+mod common;
+use common::write_log;
 
 /// Runs `align --method METHOD --json -` on `log`; the parsed JSON.
 fn align_json(log: &Path, method: &str) -> Value {

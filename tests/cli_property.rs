@@ -16,7 +16,7 @@ use std::cell::RefCell;
 use std::collections::BTreeMap;
 use std::fs;
 use std::io::Write;
-use std::path::Path;
+
 use std::process::{Command, Stdio};
 use std::time::{Duration, Instant};
 
@@ -24,24 +24,8 @@ use proptest::prelude::*;
 use proptest::test_runner::TestRunner;
 use tempfile::TempDir;
 
-const TARAZ: &str = env!("CARGO_BIN_EXE_taraz");
-
-/// Every file of `dir` with its bytes.
-fn snapshot(dir: &Path) -> BTreeMap<String, Vec<u8>> {
-    fs::read_dir(dir)
-        .unwrap()
-        .map(|e| {
-            let e = e.unwrap();
-            let name = e.file_name().to_string_lossy().into_owned();
-            let bytes = if e.file_type().unwrap().is_dir() {
-                Vec::new()
-            } else {
-                fs::read(e.path()).unwrap()
-            };
-            (name, bytes)
-        })
-        .collect()
-}
+mod common;
+use common::{snapshot, TARAZ};
 
 /// A deterministic "noise" in [-1, 1) from a counter (keeps the strategies shrinkable).
 fn jitter(seed: u64, k: u64) -> f64 {

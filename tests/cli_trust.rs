@@ -5,7 +5,6 @@
 //! filter on 600 s of MEMS data. Every test asserts the exit status, the finding's code
 //! and that the message names the fix.
 
-use std::fs;
 use std::path::{Path, PathBuf};
 
 use assert_cmd::Command;
@@ -14,9 +13,11 @@ use serde_json::Value;
 use taraz_earth::Geodetic;
 use taraz_imu::sim::{Scenario, Sway};
 use taraz_imu::units::{DEG, DEG_PER_H, MILLI_G};
-use taraz_imu::{DataForm, ImuErrorSpec, ImuLog, SensorErrors};
+use taraz_imu::{ImuErrorSpec, ImuLog, SensorErrors};
 use taraz_sins::Attitude;
 use tempfile::TempDir;
+
+mod common;
 
 const LAT: f64 = 34.246;
 const SITE: [&str; 6] = ["--lat", "34.246", "--lon", "58.0", "--height", "380"];
@@ -48,9 +49,7 @@ fn sim(spec: ImuErrorSpec, att: Attitude, duration: f64, seed: u64) -> Scenario 
 
 fn write(dir: &Path, name: &str, log: &ImuLog) -> PathBuf {
     let p = dir.join(name);
-    let mut buf = Vec::new();
-    taraz_imu::io::write_csv(&mut buf, log, DataForm::Rate).unwrap();
-    fs::write(&p, buf).unwrap();
+    common::write_log(&p, log);
     p
 }
 
