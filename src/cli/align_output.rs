@@ -660,6 +660,7 @@ mod plot_tests {
                         arw: [0.0; 3],
                         vrw: [0.0; 3],
                         from_allan: true,
+                        unresolved: None,
                     },
                     noise: (0.0, 0.0),
                     origin: NoiseOrigin::Given,

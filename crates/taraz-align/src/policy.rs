@@ -10,8 +10,8 @@ use nalgebra::Vector3;
 use taraz_earth::Geodetic;
 use taraz_imu::allan::{allan_deviation, AllanOptions};
 use taraz_imu::detect::{
-    detect_static, detect_static_summary, merge_quiet, motion_summary, DetectorOptions,
-    MergeOptions, QuietGroup, StaticReport,
+    detect_static, detect_static_summary, merge_quiet, motion_summary, vibration_summary,
+    DetectorOptions, MergeOptions, QuietGroup, StaticReport,
 };
 use taraz_imu::streaming::{BlockStats, StreamSummary};
 use taraz_imu::{Grade, ImuErrorSpec, ImuLog, SensorErrors};
@@ -35,6 +35,41 @@ pub struct DataNoise {
     pub vrw: [f64; 3],
     /// True when every axis came from the Allan −1/2 slope (else some from σ·√dt).
     pub from_allan: bool,
+    /// Set when a periodic component (a vibration) hides the white noise of some axis;
+    /// the σ·√dt fallback of those axes is the vibration, not white noise.
+    pub unresolved: Option<Unresolved>,
+}
+
+/// Axes whose white noise a periodic component hides (see [`DataNoise::unresolved`]).
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct Unresolved {
+    /// Gyro axes x, y, z.
+    pub gyro: [bool; 3],
+    /// Accelerometer axes x, y, z.
+    pub accel: [bool; 3],
+    /// Largest τ (s) up to which the component shapes an Allan curve
+    /// (`taraz_imu::allan::AllanCurve::oscillation_cutoff`).
+    pub tau: f64,
+}
+
+impl std::fmt::Display for Unresolved {
+    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
+        let axes = |what: &str, v: &[bool; 3]| -> Option<String> {
+            let a: String = (0..3).filter(|&k| v[k]).map(|k| ["x", "y", "z"][k]).collect();
+            (!a.is_empty()).then(|| format!("{what} {a}"))
+        };
+        let which: Vec<String> = [axes("gyro", &self.gyro), axes("accelerometer", &self.accel)]
+            .into_iter()
+            .flatten()
+            .collect();
+        write!(
+            f,
+            "a periodic component (vibration) shapes the Allan curve of {} up to τ = {:.2} s, \
+             past its reliable range: the data cannot resolve the white noise",
+            which.join(", "),
+            self.tau
+        )
+    }
 }
 
 impl DataNoise {
@@ -49,32 +84,74 @@ impl DataNoise {
 /// deviation's −1/2-slope fit (`true`), else — when the curve has no white region, e.g. a
 /// short log — the sample σ·√dt (`false`, an upper bound: it includes every other noise).
 pub fn white_density(x: &[f64], dt: f64) -> Result<(f64, bool), AlignError> {
+    white_reading(x, dt).map(|(w, a, _)| (w, a))
+}
+
+/// [`white_density`] and, when the white noise is not resolved because a periodic
+/// component shapes the Allan curve (`taraz_imu::allan::AllanCurve::oscillation_cutoff`),
+/// the τ (s) it does so up to — not for a quantised output
+/// ([`taraz_imu::detect::column_resolution`] > 0), whose pulse pattern is periodic at a
+/// steady rate (the σ·√dt fallback then bounds quantisation and white noise together).
+fn white_reading(x: &[f64], dt: f64) -> Result<(f64, bool, Option<f64>), AlignError> {
     let opts = AllanOptions::default();
     let curve = allan_deviation(x, dt, &opts).map_err(imu_err)?;
     if let Some(w) = curve.noise_fit(opts.slope_tolerance).white {
-        return Ok((w, true));
+        return Ok((w, true, None));
     }
     let n = x.len() as f64;
     let mean = x.iter().sum::<f64>() / n;
     let var = x.iter().map(|v| (v - mean) * (v - mean)).sum::<f64>() / (n - 1.0).max(1.0);
-    Ok((var.sqrt() * dt.sqrt(), false))
+    let cutoff = curve
+        .oscillation_cutoff(opts.slope_tolerance)
+        .filter(|_| taraz_imu::detect::column_resolution(x) == 0.0);
+    Ok((var.sqrt() * dt.sqrt(), false, cutoff))
 }
 
-/// White-noise densities of every axis of a log (see [`white_density`]).
-pub fn noise_from_data(log: &ImuLog) -> Result<DataNoise, AlignError> {
+/// The densities of six columns (gyro x, y, z, accelerometer x, y, z) at interval `dt`.
+fn data_noise(cols: [&[f64]; 6], dt: f64) -> Result<DataNoise, AlignError> {
     let mut out = DataNoise {
         arw: [0.0; 3],
         vrw: [0.0; 3],
         from_allan: true,
+        unresolved: None,
+    };
+    let mut hidden = Unresolved {
+        gyro: [false; 3],
+        accel: [false; 3],
+        tau: 0.0,
     };
     for k in 0..3 {
-        let (g, ga) = white_density(&log.gyro_axis(k), log.dt)?;
-        let (a, aa) = white_density(&log.accel_axis(k), log.dt)?;
+        let (g, ga, gc) = white_reading(cols[k], dt)?;
+        let (a, aa, ac) = white_reading(cols[k + 3], dt)?;
         out.arw[k] = g;
         out.vrw[k] = a;
         out.from_allan &= ga && aa;
+        hidden.gyro[k] = gc.is_some();
+        hidden.accel[k] = ac.is_some();
+        hidden.tau = [gc, ac].into_iter().flatten().fold(hidden.tau, f64::max);
+    }
+    if hidden.gyro.iter().chain(&hidden.accel).any(|h| *h) {
+        out.unresolved = Some(hidden);
     }
     Ok(out)
+}
+
+/// White-noise densities of every axis of a log (see [`white_density`]); axes whose
+/// white noise a vibration hides are named in [`DataNoise::unresolved`].
+pub fn noise_from_data(log: &ImuLog) -> Result<DataNoise, AlignError> {
+    let cols: Vec<Vec<f64>> = (0..6)
+        .map(|k| {
+            if k < 3 {
+                log.gyro_axis(k)
+            } else {
+                log.accel_axis(k - 3)
+            }
+        })
+        .collect();
+    data_noise(
+        [&cols[0], &cols[1], &cols[2], &cols[3], &cols[4], &cols[5]],
+        log.dt,
+    )
 }
 
 /// Samples of a span that [`noise_from_prefix`] reads by default: 2^18 (21.8 min at
@@ -97,19 +174,10 @@ where
             cols[k + 3].push(s.accel[k]);
         }
     }
-    let mut out = DataNoise {
-        arw: [0.0; 3],
-        vrw: [0.0; 3],
-        from_allan: true,
-    };
-    for k in 0..3 {
-        let (g, ga) = white_density(&cols[k], dt)?;
-        let (a, aa) = white_density(&cols[k + 3], dt)?;
-        out.arw[k] = g;
-        out.vrw[k] = a;
-        out.from_allan &= ga && aa;
-    }
-    Ok(out)
+    data_noise(
+        [&cols[0], &cols[1], &cols[2], &cols[3], &cols[4], &cols[5]],
+        dt,
+    )
 }
 
 /// 1σ of a preset's bias: the fixed part as its RMS over the axes, the turn-on σ and the
@@ -277,6 +345,12 @@ pub fn config_for_log(
             (white_noise(arw, vrw)?, NoiseOrigin::Given, None)
         }
         NoiseSource::FromData => {
+            if let Some(why) = &seen.unresolved {
+                return Err(AlignError::Config(format!(
+                    "noise from the data: {why}; give the white noise with --arw and --vrw \
+                     (datasheet densities, °/√h and m/s/√h)"
+                )));
+            }
             let (arw, vrw) = seen.max();
             // Noise at rounding level (a constant log: 1e-6 °/√h, 1e-6 m/s/√h are 1000×
             // below navigation grade) is no noise: 0, refused below.
@@ -432,11 +506,84 @@ pub fn static_span(log: &ImuLog, motion: MotionPolicy) -> Result<StaticSpan, Ali
     }
 }
 
+/// Smallest turn about the vertical (rad) between two static positions for `auto` to
+/// pick a position method: 45°. Two positions separate the east gyro bias from the
+/// heading through the change of its projection, 2·sin(Δψ/2) of the bias (2 at 180°):
+/// below 45° that is under 0.77, the heading σ more than 2.6× the half-turn's.
+pub const MIN_POSITION_TURN: f64 = 45.0 * taraz_imu::units::DEG;
+
+/// Largest departure of a turn from 180° (rad) for `auto` to call two positions a
+/// two-position log (20°: the half-turn's gain 2·sin(Δψ/2) within 1.5 %); other turns,
+/// or more positions, make it multi-position.
+pub const HALF_TURN_TOLERANCE: f64 = 20.0 * taraz_imu::units::DEG;
+
+/// Smallest fraction of a turn's rotation that must be about the vertical (cos 30°):
+/// a turn with more tilt is not a position change about the vertical.
+const VERTICAL_FRACTION: f64 = 0.866_025_403_784_438_6;
+
+/// Static positions of a log joined by turns about the vertical (see [`static_positions`]).
+#[derive(Debug, Clone, PartialEq)]
+pub struct PositionPlan {
+    /// Each position's quiet time span (first start, last stop), s, in time order.
+    pub spans: Vec<(f64, f64)>,
+    /// Turn about the vertical from each position to the next, rad (signed about up).
+    pub turns: Vec<f64>,
+}
+
+impl PositionPlan {
+    /// The position method for the plan: two-position for two positions joined by a turn
+    /// within [`HALF_TURN_TOLERANCE`] of 180°, else multi-position.
+    pub fn method(&self) -> Method {
+        let half = |t: &f64| (t.abs() - std::f64::consts::PI).abs() <= HALF_TURN_TOLERANCE;
+        if self.spans.len() == 2 && self.turns.iter().all(half) {
+            Method::TwoPosition
+        } else {
+            Method::MultiPosition
+        }
+    }
+}
+
+/// The static positions `auto` sees: the quiet groups of [`merge_quiet`] (default
+/// options: spans ≥ 10 s, joined across bursts ≤ 10 s without an attitude change) in time
+/// order, when there are at least two and every pair of neighbours is joined by a turn
+/// of at least [`MIN_POSITION_TURN`] about the vertical, at least cos 30° of the whole
+/// rotation ([`taraz_imu::detect::gap_rotation`]); else `None`.
+pub fn static_positions(
+    log: &ImuLog,
+    report: &StaticReport,
+) -> Result<Option<PositionPlan>, AlignError> {
+    let mut groups = merge_quiet(log, report, &MergeOptions::default()).map_err(imu_err)?;
+    if groups.len() < 2 {
+        return Ok(None);
+    }
+    groups.sort_by(|a, b| a.spans[0].start.total_cmp(&b.spans[0].start));
+    let mut turns = Vec::new();
+    for p in groups.windows(2) {
+        let (a, b) = (&p[0].spans[p[0].spans.len() - 1], &p[1].spans[0]);
+        let (rot, up) = taraz_imu::detect::gap_rotation(log, a, b);
+        let about_up = rot.dot(&up);
+        if about_up.abs() < MIN_POSITION_TURN || about_up.abs() < VERTICAL_FRACTION * rot.norm()
+        {
+            return Ok(None);
+        }
+        turns.push(about_up);
+    }
+    Ok(Some(PositionPlan {
+        spans: groups
+            .iter()
+            .map(|g| (g.spans[0].start, g.spans[g.spans.len() - 1].stop))
+            .collect(),
+        turns,
+    }))
+}
+
 /// The methods a `--method` name stands for, and why: a method name is that method;
 /// `all` is the static methods ([`Method::STATIC`]); `auto` runs the static detector and
-/// picks the proposed method for a static log, the moving-base [`Method::Inertial`] when
-/// the log moves (the reason names what the detector saw). Unknown names are a
-/// configuration error listing the accepted ones.
+/// picks the proposed method for a static log; two- or multi-position
+/// ([`PositionPlan::method`]) when it sees static positions joined by turns about the
+/// vertical ([`static_positions`]); else the moving-base [`Method::Inertial`] (sway,
+/// vibration, motion throughout). The reason names what the detector saw. Unknown names
+/// are a configuration error listing the accepted ones.
 pub fn methods_for(name: &str, log: &ImuLog) -> Result<(Vec<Method>, String), AlignError> {
     if let Some(m) = Method::from_name(name) {
         return Ok((vec![m], format!("--method {name}")));
@@ -446,22 +593,46 @@ pub fn methods_for(name: &str, log: &ImuLog) -> Result<(Vec<Method>, String), Al
         "auto" => {
             let report = detect_static(log, &DetectorOptions::default()).map_err(imu_err)?;
             if report.is_static() {
-                Ok((
+                return Ok((
                     vec![Method::Proposed],
                     "auto: the static detector finds the whole log quiet".into(),
-                ))
-            } else {
-                let moving: f64 = report.disturbed.iter().map(|d| d.stop - d.start).sum();
-                Ok((
-                    vec![Method::Inertial],
-                    format!(
-                        "auto: the static detector finds motion in {moving:.1} s of {:.1} s \
-                         ({} disturbed interval(s)): moving-base method",
-                        log.duration(),
-                        report.disturbed.len()
-                    ),
-                ))
+                ));
             }
+            if let Some(plan) = static_positions(log, &report)? {
+                let m = plan.method();
+                let spans: Vec<String> = plan
+                    .spans
+                    .iter()
+                    .map(|(a, b)| format!("{a:.1}–{b:.1} s"))
+                    .collect();
+                let turns: Vec<String> = plan
+                    .turns
+                    .iter()
+                    .map(|t| format!("{:.1}°", t / taraz_imu::units::DEG))
+                    .collect();
+                return Ok((
+                    vec![m],
+                    format!(
+                        "auto: the static detector finds {} static positions ({}) joined by \
+                         turns of {} about the vertical (≥ {:.0}°): {} method",
+                        plan.spans.len(),
+                        spans.join(", "),
+                        turns.join(", "),
+                        MIN_POSITION_TURN / taraz_imu::units::DEG,
+                        m.name()
+                    ),
+                ));
+            }
+            let moving: f64 = report.disturbed.iter().map(|d| d.stop - d.start).sum();
+            Ok((
+                vec![Method::Inertial],
+                format!(
+                    "auto: the static detector finds motion in {moving:.1} s of {:.1} s ({}): \
+                     moving-base method",
+                    log.duration(),
+                    describe_motion(log, &report)
+                ),
+            ))
         }
         _ => Err(AlignError::Config(format!(
             "unknown method `{name}`: use one of {}, all, auto",
@@ -621,12 +792,45 @@ pub struct SpanChoice {
     pub whole: bool,
 }
 
-/// A sentence of what the gyros did (rate amplitude, dominant period, steady rate) and
-/// how much of the log was quiet.
+/// A sentence of what the gyros did and how much of the log was quiet: for a log the
+/// vibration test flagged (at least half of the disturbed windows), the tones of
+/// [`vibration_summary`] (frequency, angle amplitude, rate amplitude) and the lag-1
+/// autocorrelation against its limit; else the rate amplitude, dominant period and steady
+/// rate of [`motion_summary`].
 pub fn describe_motion(log: &ImuLog, report: &StaticReport) -> String {
     let quiet = report.quiet_fraction(log.len()) * log.duration();
-    let mut s = match motion_summary(log) {
-        Some(m) => {
+    let disturbed = report.windows.iter().filter(|w| w.disturbed).count();
+    let vibrating = report.windows.iter().filter(|w| w.vibrating).count();
+    let deg = taraz_imu::units::DEG;
+    let vibration = (disturbed > 0 && 2 * vibrating >= disturbed)
+        .then(|| vibration_summary(log))
+        .flatten()
+        .filter(|v| !v.tones.is_empty());
+    let mut s = match (vibration, motion_summary(log)) {
+        (Some(v), _) => {
+            let tones: Vec<String> = v
+                .tones
+                .iter()
+                .map(|t| {
+                    format!(
+                        "{:.1} Hz ±{:.4}° (±{:.3} °/s)",
+                        t.frequency,
+                        t.angle_amplitude / deg,
+                        t.rate_amplitude / deg
+                    )
+                })
+                .collect();
+            format!(
+                "the gyros vibrate at {} on body {} (lag-1 autocorrelation {:.2} > {:.2} in \
+                 {vibrating} of {} windows)",
+                tones.join(", "),
+                ["x", "y", "z"][v.axis],
+                report.median_gyro_corr(),
+                report.vibration_limit.unwrap_or(f64::NAN),
+                report.windows.len()
+            )
+        }
+        (None, Some(m)) => {
             let period = m
                 .dominant_period
                 .map_or("no dominant period".to_string(), |p| {
@@ -634,12 +838,12 @@ pub fn describe_motion(log: &ImuLog, report: &StaticReport) -> String {
                 });
             format!(
                 "the gyros swing by ±{:.3} °/s on body {} ({period}; mean rate {:.3} °/s)",
-                m.rate_amplitude / taraz_imu::units::DEG,
+                m.rate_amplitude / deg,
                 ["x", "y", "z"][m.axis],
-                m.mean_rate / taraz_imu::units::DEG
+                m.mean_rate / deg
             )
         }
-        None => "too few samples to describe".to_string(),
+        (None, None) => "too few samples to describe".to_string(),
     };
     s.push_str(&format!(
         ", {} disturbed interval(s), {quiet:.1} s of {:.1} s quiet",

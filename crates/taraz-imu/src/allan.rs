@@ -16,6 +16,14 @@
 //!   residuals weighted by 1/δ²) over the first run of reliable points falling at least as
 //!   steeply as −1/2, so that the −1 tail does not inflate N (Q = σ(τ)·τ/√3 on the −1
 //!   slope);
+//! - a periodic component (a vibration: σ(τ) = A sin²(πfτ)/(πfτ) for a tone of rate
+//!   amplitude A, with nulls at τ = k/f and a 1/τ envelope that mimics quantisation):
+//!   no noise term falls faster than −1, so a reliable point significantly steeper than
+//!   −1 − 2·tol marks one ([`AllanCurve::oscillation_cutoff`]); the white (and
+//!   quantisation) reading uses only later points where σ(τ)·τ is ≥ 3× its largest
+//!   value up to there (the tone's 1/τ envelope then holds ≤ 11 % of σ²), and when no
+//!   −1/2 point is left the white noise is not resolved (`white: None`) rather than read
+//!   off the tone's tail;
 //! - bias instability B: flat minimum σ_min = 0.664 B ([`crate::spec::FLICKER_FLOOR`]),
 //!   where the curve first stops falling;
 //! - random walk K: from the points on the +1/2 slope, K = σ(τ)√(3/τ), i.e. the +1/2
@@ -260,13 +268,58 @@ impl AllanCurve {
         Some((a, b))
     }
 
+    /// τ (s) of the last reliable point (m ≤ n/20) whose local slope is significantly
+    /// steeper than quantisation, the steepest noise term: below −1 − 2·`slope_tolerance`
+    /// by more than 3σ of the slope (σ from the two neighbours' [`Self::ci_fraction`]).
+    /// Such a point is the side of a tone's null (a vibration). `None` when there is none.
+    pub fn oscillation_cutoff(&self, slope_tolerance: f64) -> Option<f64> {
+        self.steep_point(slope_tolerance).map(|i| self.tau[i])
+    }
+
+    /// Index of [`Self::oscillation_cutoff`].
+    fn steep_point(&self, slope_tolerance: f64) -> Option<usize> {
+        let slopes = self.slopes();
+        let ci = self.ci_fraction();
+        let k = self.tau.len();
+        (1..k.saturating_sub(1))
+            .filter(|&i| self.m[i] * 20 <= self.n)
+            .filter(|&i| {
+                let sd = (ci[i - 1].powi(2) + ci[i + 1].powi(2)).sqrt()
+                    / (self.tau[i + 1] / self.tau[i - 1]).ln();
+                slopes[i] < -1.0 - 2.0 * slope_tolerance - 3.0 * sd
+            })
+            .last()
+    }
+
+    /// The points past a tone's reach: after the last steep point (see
+    /// [`Self::oscillation_cutoff`]), where σ(τ)·τ is at least 3× the largest σ·τ up to
+    /// it. A tone's σ(τ) = A sin²(πfτ)/(πfτ) lies under the −1 line E/τ with E that
+    /// largest σ·τ, so at such a point it is at most 1/3 of σ (≤ 11 % of σ²). All points
+    /// when there is no steep point.
+    fn past_tones(&self, slope_tolerance: f64) -> Vec<bool> {
+        match self.steep_point(slope_tolerance) {
+            None => vec![true; self.tau.len()],
+            Some(s) => {
+                let e = (0..=s)
+                    .map(|i| self.adev[i] * self.tau[i])
+                    .fold(0.0, f64::max);
+                (0..self.tau.len())
+                    .map(|i| i > s && self.adev[i] * self.tau[i] >= 3.0 * e)
+                    .collect()
+            }
+        }
+    }
+
     /// Reads white noise, bias instability and random walk (see the module docs).
     ///
     /// Only points with at least 20 clusters (m ≤ n/20) are used for N and B, so that each
-    /// σ(τ) is known to roughly ±10 % or better; K may use all points.
+    /// σ(τ) is known to roughly ±10 % or better; K may use all points. White noise and
+    /// quantisation are read only past a tone's reach (module docs).
     pub fn noise_fit(&self, slope_tolerance: f64) -> NoiseFit {
         let slopes = self.slopes();
+        let past = self.past_tones(slope_tolerance);
         let reliable = |i: usize| self.m[i] * 20 <= self.n;
+        let usable = |i: usize| reliable(i) && past[i];
         let geo_mean = |vals: &[f64]| -> Option<f64> {
             (!vals.is_empty())
                 .then(|| (vals.iter().map(|v| v.ln()).sum::<f64>() / vals.len() as f64).exp())
@@ -274,7 +327,7 @@ impl AllanCurve {
         // Quantisation + white: the first run of reliable points that fall at least as
         // steeply as −1/2 (a flat floor or a rise ends it), the −1 region included.
         let falling: Vec<usize> = (0..self.tau.len())
-            .filter(|&i| reliable(i) && self.adev[i] > 0.0)
+            .filter(|&i| usable(i) && self.adev[i] > 0.0)
             .skip_while(|&i| slopes[i] > -0.5 + slope_tolerance) // e.g. an anti-alias filter
             .take_while(|&i| slopes[i] <= -0.5 + slope_tolerance)
             .collect();
@@ -285,7 +338,8 @@ impl AllanCurve {
         // (quantisation dominates the shortest τ; a steep stretch later in the curve, e.g.
         // a decimation filter's or a vibration's shape, is not one)
         let quant_pts = (0..self.tau.len())
-            .take_while(|&i| reliable(i) && (slopes[i] + 1.0).abs() <= 2.0 * slope_tolerance)
+            .skip_while(|&i| reliable(i) && !usable(i))
+            .take_while(|&i| usable(i) && (slopes[i] + 1.0).abs() <= 2.0 * slope_tolerance)
             .count();
         let ci = self.ci_fraction();
         // N's relative 1σ: the mean δ of the points it rests on — the sd of an average of
@@ -318,7 +372,7 @@ impl AllanCurve {
         } else {
             // no quantisation: N from the points on the −1/2 slope (geometric mean)
             let idx: Vec<usize> = (0..self.tau.len())
-                .filter(|&i| reliable(i) && (slopes[i] + 0.5).abs() <= slope_tolerance)
+                .filter(|&i| usable(i) && (slopes[i] + 0.5).abs() <= slope_tolerance)
                 .filter(|&i| self.adev[i] > 0.0)
                 .collect();
             let pts: Vec<f64> = idx

@@ -10,6 +10,13 @@
 //! Thresholds come from an error spec (χ² bounds at a false-alarm probability per window)
 //! or from the data (the median window statistic, assumed quiet, times the same χ² ratio
 //! and a margin), or are given.
+//!
+//! With thresholds from the data a fifth test looks for vibration, which a log shaking
+//! the same way throughout hides from the variance test (its median window *is* the
+//! vibration): the gyro's lag-1 autocorrelation in the window, pooled over the axes,
+//! ρ = 1 − Σ|Δω|²/(2 Σ|ω − ω̄|²) (von Neumann's successive-difference ratio; white noise
+//! ≈ 0 ± 1/√(3n)), above [`VIBRATION_CORRELATION`]. The derivation of the limit is in
+//! docs/real-logs.md ("Vibration").
 
 use nalgebra::Vector3;
 
@@ -133,6 +140,11 @@ pub struct WindowStat {
     pub gyro_mean: f64,
     /// Window-mean accelerometer distance from the reference.
     pub accel_mean: f64,
+    /// Lag-1 autocorrelation of the gyro pooled over the axes,
+    /// 1 − Σ|Δω|²/(2 Σ|ω − ω̄|²) (0 for a constant window).
+    pub gyro_corr: f64,
+    /// Whether [`Self::gyro_corr`] exceeded the vibration limit (data thresholds only).
+    pub vibrating: bool,
     /// Whether any statistic exceeded its threshold.
     pub disturbed: bool,
 }
@@ -148,6 +160,9 @@ pub struct StaticReport {
     pub longest_quiet: Option<Interval>,
     /// Thresholds used.
     pub thresholds: Thresholds,
+    /// Limit on [`WindowStat::gyro_corr`] (the vibration test), `None` when not tested
+    /// (spec or given thresholds).
+    pub vibration_limit: Option<f64>,
     /// Per-window statistics.
     pub windows: Vec<WindowStat>,
 }
@@ -156,6 +171,19 @@ impl StaticReport {
     /// True when no window was disturbed.
     pub fn is_static(&self) -> bool {
         self.disturbed.is_empty()
+    }
+
+    /// Fraction of the windows the vibration test flagged (0 for no windows).
+    pub fn vibrating_fraction(&self) -> f64 {
+        if self.windows.is_empty() {
+            return 0.0;
+        }
+        self.windows.iter().filter(|w| w.vibrating).count() as f64 / self.windows.len() as f64
+    }
+
+    /// Median [`WindowStat::gyro_corr`] over the windows (0 for no windows).
+    pub fn median_gyro_corr(&self) -> f64 {
+        median(self.windows.iter().map(|w| w.gyro_corr).collect())
     }
 
     /// Fraction of samples in quiet intervals.
@@ -379,16 +407,22 @@ fn classify(
     let ref_a = ref_of(&|r| r.2);
     let mut stats: Vec<WindowStat> = raw
         .iter()
-        .map(|&(s, mg, ma, vg, va, _, _)| WindowStat {
+        .map(|&(s, mg, ma, vg, va, dg, _)| WindowStat {
             first: s,
             end: s + n_w,
             gyro_var: vg,
             accel_var: va,
             gyro_mean: (mg - ref_g).norm(),
             accel_mean: (ma - ref_a).norm(),
+            gyro_corr: lag1_correlation(vg, dg),
+            vibrating: false,
             disturbed: false,
         })
         .collect();
+    let vibration_limit = match opts.thresholds {
+        ThresholdSource::Data { .. } => Some(VIBRATION_CORRELATION),
+        _ => None,
+    };
     let thresholds = match &opts.thresholds {
         ThresholdSource::Fixed(t) => *t,
         ThresholdSource::Spec { spec, false_alarm } => {
@@ -443,10 +477,12 @@ fn classify(
         }
     };
     for w in &mut stats {
+        w.vibrating = vibration_limit.is_some_and(|l| w.gyro_corr > l);
         w.disturbed = w.gyro_var > thresholds.gyro_var
             || w.accel_var > thresholds.accel_var
             || w.gyro_mean > thresholds.gyro_mean
-            || w.accel_mean > thresholds.accel_mean;
+            || w.accel_mean > thresholds.accel_mean
+            || w.vibrating;
     }
     // Merge disturbed windows (sample ranges) into intervals.
     let mut ranges: Vec<(usize, usize)> = Vec::new();
@@ -483,6 +519,7 @@ fn classify(
         quiet,
         longest_quiet,
         thresholds,
+        vibration_limit,
         windows: stats,
     })
 }
@@ -545,6 +582,125 @@ pub fn motion_summary(log: &ImuLog) -> Option<MotionSummary> {
         axis,
         dominant_period,
         mean_rate: mean.norm(),
+    })
+}
+
+/// One tone of a vibration (SI): a peak of the gyro's averaged spectrum.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct Tone {
+    /// Frequency, Hz (power-weighted centre of the peak's main lobe).
+    pub frequency: f64,
+    /// Rate amplitude, rad/s (from the lobe's power, so between-bin tones are not
+    /// under-read).
+    pub rate_amplitude: f64,
+    /// Angle amplitude, rad: rate amplitude / (2π f) (ω = θ̇ for small angles).
+    pub angle_amplitude: f64,
+}
+
+/// What a vibration looks like on the gyros (see [`vibration_summary`]).
+#[derive(Debug, Clone, PartialEq)]
+pub struct VibrationSummary {
+    /// Body axis (0..3) with the largest gyro variance, where the spectrum is taken.
+    pub axis: usize,
+    /// The strongest tones (by power, at most three), strongest first.
+    pub tones: Vec<Tone>,
+}
+
+/// The gyro spectrum's strongest tones on the axis of largest variance: Welch average of
+/// Hann-windowed DFTs over at most 16 segments of 2^k ≥ 2 s (≤ 4096) samples spread over
+/// the log; a tone is a local maximum of the averaged power above bin 2 whose main lobe
+/// (±2 bins) holds at least 10 % of the strongest lobe's power. Amplitude from the
+/// lobe's power by Parseval (A² = 4 Σ_lobe |X_k|² / (L Σ w_j²)), so it does not depend on
+/// where the tone falls between bins. `None` for fewer than 64 samples or a bad interval.
+pub fn vibration_summary(log: &ImuLog) -> Option<VibrationSummary> {
+    let dt = log.dt;
+    let n = log.len();
+    if n < 64 || !(dt.is_finite() && dt > 0.0) {
+        return None;
+    }
+    let mean = log.mean_gyro()?;
+    let var = log
+        .samples
+        .iter()
+        .fold(Vector3::zeros(), |a, s| a + (s.gyro - mean).map(|x| x * x));
+    let axis = var.imax();
+    let mut len = 64usize;
+    while (len as f64) * dt < 2.0 && len < 4096 && len * 2 <= n {
+        len *= 2;
+    }
+    let segments = (n / len).clamp(1, 16);
+    let step = if segments > 1 {
+        (n - len) / (segments - 1)
+    } else {
+        0
+    };
+    let w: Vec<f64> = (0..len)
+        .map(|j| 0.5 - 0.5 * (2.0 * std::f64::consts::PI * j as f64 / len as f64).cos())
+        .collect();
+    let w2: f64 = w.iter().map(|v| v * v).sum();
+    let half = len / 2;
+    let mut power = vec![0.0f64; half + 1];
+    let (cos, sin): (Vec<f64>, Vec<f64>) = (0..len)
+        .map(|j| {
+            let a = 2.0 * std::f64::consts::PI * j as f64 / len as f64;
+            (a.cos(), a.sin())
+        })
+        .unzip();
+    for seg in 0..segments {
+        let x: Vec<f64> = log.samples[seg * step..seg * step + len]
+            .iter()
+            .zip(&w)
+            .map(|(s, wj)| (s.gyro[axis] - mean[axis]) * wj)
+            .collect();
+        for (k, p) in power.iter_mut().enumerate() {
+            let (mut re, mut im) = (0.0, 0.0);
+            for (j, v) in x.iter().enumerate() {
+                let i = (j * k) % len;
+                re += v * cos[i];
+                im -= v * sin[i];
+            }
+            *p += (re * re + im * im) / segments as f64;
+        }
+    }
+    let lobe = |k: usize| -> (f64, f64) {
+        let (a, b) = (k.saturating_sub(2), (k + 2).min(half));
+        let pw: f64 = power[a..=b].iter().sum();
+        let centre: f64 = (a..=b).map(|i| i as f64 * power[i]).sum::<f64>() / pw.max(f64::MIN_POSITIVE);
+        (pw, centre)
+    };
+    let mut peaks: Vec<(f64, f64, usize)> = (3..half)
+        .filter(|&k| power[k] > power[k - 1] && power[k] >= power[k + 1])
+        .map(|k| {
+            let (pw, c) = lobe(k);
+            (pw, c, k)
+        })
+        .collect();
+    peaks.sort_by(|a, b| b.0.total_cmp(&a.0));
+    let strongest = peaks.first()?.0;
+    let mut tones: Vec<(f64, f64, usize)> = Vec::new();
+    for p in peaks {
+        if p.0 < 0.1 * strongest || tones.len() == 3 {
+            break;
+        }
+        if tones.iter().all(|t| t.2.abs_diff(p.2) > 4) {
+            tones.push(p);
+        }
+    }
+    let df = 1.0 / (len as f64 * dt);
+    Some(VibrationSummary {
+        axis,
+        tones: tones
+            .into_iter()
+            .map(|(pw, c, _)| {
+                let f = c * df;
+                let a = 2.0 * (pw / (len as f64 * w2)).sqrt();
+                Tone {
+                    frequency: f,
+                    rate_amplitude: a,
+                    angle_amplitude: a / (2.0 * std::f64::consts::PI * f),
+                }
+            })
+            .collect(),
     })
 }
 
@@ -712,6 +868,25 @@ pub fn attitude_change(
     })
 }
 
+/// The rotation (rotation vector, body axes of span `a`, rad) the gyros integrate over
+/// the samples between quiet spans `a` and `b` (a before b), the spans' samples-weighted
+/// mean rate (bias and Earth rate) removed, as in [`attitude_change`]; and the unit
+/// vertical (up) of span `a`, its mean specific-force direction. The component of the
+/// rotation along the vertical is the turn about it (`rotation.dot(&up)`).
+pub fn gap_rotation(log: &ImuLog, a: &Interval, b: &Interval) -> (Vector3<f64>, Vector3<f64>) {
+    let (na, nb) = ((a.end - a.first) as f64, (b.end - b.first) as f64);
+    let w_ref = (mean_range(log, a.first, a.end, true) * na
+        + mean_range(log, b.first, b.end, true) * nb)
+        / (na + nb).max(1.0);
+    let mut q = nalgebra::UnitQuaternion::identity();
+    for s in &log.samples[a.end.min(b.first)..b.first] {
+        q *= nalgebra::UnitQuaternion::from_scaled_axis((s.gyro - w_ref) * log.dt);
+    }
+    let up = mean_range(log, a.first, a.end, false);
+    let up = up / up.norm().max(f64::MIN_POSITIVE);
+    (q.scaled_axis(), up)
+}
+
 /// Groups the quiet spans of `report` (from `log`): spans shorter than `min_quiet` are
 /// dropped; neighbours separated by a disturbed gap of at most `max_gap` seconds whose
 /// [`attitude_change`] is below its thresholds are joined. Groups are returned longest
@@ -758,31 +933,59 @@ pub fn merge_quiet(
 pub fn resolution(log: &ImuLog, gyro: bool) -> Vector3<f64> {
     Vector3::from_fn(|i, _| {
         let v = |s: &crate::sample::ImuSample| if gyro { s.gyro[i] } else { s.accel[i] };
-        let steps: Vec<f64> = log
-            .samples
-            .windows(2)
-            .map(|p| (v(&p[1]) - v(&p[0])).abs())
-            .collect();
-        let zeros = steps.iter().filter(|d| **d == 0.0).count();
-        let q = steps
-            .iter()
-            .copied()
-            .filter(|d| *d > 0.0)
-            .fold(f64::INFINITY, f64::min);
-        if !q.is_finite() || zeros * 20 < steps.len() {
-            return 0.0;
-        }
-        let whole = steps.iter().all(|d| {
-            let k = d / q;
-            (k - k.round()).abs() <= 1e-6 * k.max(1.0)
-        });
-        if whole {
-            q
-        } else {
-            0.0
-        }
+        step_resolution(log.samples.windows(2).map(|p| (v(&p[1]) - v(&p[0])).abs()))
     })
 }
+
+/// [`resolution`] of one column of samples.
+pub fn column_resolution(x: &[f64]) -> f64 {
+    step_resolution(x.windows(2).map(|p| (p[1] - p[0]).abs()))
+}
+
+fn step_resolution(steps: impl Iterator<Item = f64>) -> f64 {
+    let steps: Vec<f64> = steps.collect();
+    let zeros = steps.iter().filter(|d| **d == 0.0).count();
+    let q = steps
+        .iter()
+        .copied()
+        .filter(|d| *d > 0.0)
+        .fold(f64::INFINITY, f64::min);
+    if !q.is_finite() || zeros * 20 < steps.len() {
+        return 0.0;
+    }
+    let whole = steps.iter().all(|d| {
+        let k = d / q;
+        (k - k.round()).abs() <= 1e-6 * k.max(1.0)
+    });
+    if whole {
+        q
+    } else {
+        0.0
+    }
+}
+
+/// Lag-1 autocorrelation pooled over the axes from a window's sample variance `var`
+/// (Σ|ω − ω̄|²/(n − 1)) and first-difference variance `diff` (Σ|Δω|²/(2(n − 1))):
+/// 1 − diff/var, i.e. (Σ y_k·y_{k−1} + (y_0² + y_{n−1}²)/2)/Σ y_k² with y = ω − ω̄ —
+/// the lag-1 sum up to an end term of order 1/n. Block-additive: both sums merge
+/// exactly ([`BlockStats::merge`]). 0 when the window is constant.
+pub fn lag1_correlation(var: f64, diff: f64) -> f64 {
+    if var > 0.0 && var.is_finite() && diff.is_finite() {
+        1.0 - diff / var
+    } else {
+        0.0
+    }
+}
+
+/// Lag-1 gyro autocorrelation above which a window is taken to vibrate (data thresholds).
+///
+/// A vibration of frequency f (sample interval dt) has ρ = cos(2π f dt); white noise
+/// ρ ≈ 0 with σ ≈ 1/√(3n) over n samples on three axes (0.04 for 1 s at 200 Hz); an
+/// anti-alias filter correlates sensor noise but little: first order at a quarter of the
+/// sample rate e^(−π/2) = 0.21, the ADIS16405 fixture 0.14–0.22, a two-tap average 0.5.
+/// Above 1/2 at least half of the gyro power is correlated from sample to sample, more
+/// than any of these filters make; see docs/real-logs.md ("Vibration").
+pub const VIBRATION_CORRELATION: f64 = 0.5;
 
 /// (first index, mean ω, mean f, Σ var ω, Σ var f, Σ first-difference var ω, the same
 /// for f) of one window.
