@@ -526,7 +526,8 @@ const VERTICAL_FRACTION: f64 = 0.866_025_403_784_438_6;
 pub struct PositionPlan {
     /// Each position's quiet time span (first start, last stop), s, in time order.
     pub spans: Vec<(f64, f64)>,
-    /// Turn about the vertical from each position to the next, rad (signed about up).
+    /// Turn about the vertical from each position to the next, rad: the heading change
+    /// (positive clockwise seen from above, about down).
     pub turns: Vec<f64>,
 }
 
@@ -561,12 +562,13 @@ pub fn static_positions(
     for p in groups.windows(2) {
         let (a, b) = (&p[0].spans[p[0].spans.len() - 1], &p[1].spans[0]);
         let (rot, up) = taraz_imu::detect::gap_rotation(log, a, b);
-        let about_up = rot.dot(&up);
-        if about_up.abs() < MIN_POSITION_TURN || about_up.abs() < VERTICAL_FRACTION * rot.norm()
+        let about_down = -rot.dot(&up);
+        if about_down.abs() < MIN_POSITION_TURN
+            || about_down.abs() < VERTICAL_FRACTION * rot.norm()
         {
             return Ok(None);
         }
-        turns.push(about_up);
+        turns.push(about_down);
     }
     Ok(Some(PositionPlan {
         spans: groups

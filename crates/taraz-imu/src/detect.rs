@@ -143,7 +143,10 @@ pub struct WindowStat {
     /// Lag-1 autocorrelation of the gyro pooled over the axes,
     /// 1 − Σ|Δω|²/(2 Σ|ω − ω̄|²) (0 for a constant window).
     pub gyro_corr: f64,
-    /// Whether [`Self::gyro_corr`] exceeded the vibration limit (data thresholds only).
+    /// Whether [`Self::gyro_corr`] exceeded the vibration limit (data thresholds only)
+    /// with the window-mean gyro test quiet: a vibration, not smooth motion (a turn or
+    /// slow sway correlates too, but moves the window mean). Either way the window is
+    /// disturbed.
     pub vibrating: bool,
     /// Whether any statistic exceeded its threshold.
     pub disturbed: bool,
@@ -477,12 +480,15 @@ fn classify(
         }
     };
     for w in &mut stats {
-        w.vibrating = vibration_limit.is_some_and(|l| w.gyro_corr > l);
+        let correlated = vibration_limit.is_some_and(|l| w.gyro_corr > l);
+        // smooth motion (a turn, slow sway) correlates too but moves the window mean; a
+        // vibration of many cycles per window averages out of it
+        w.vibrating = correlated && w.gyro_mean <= thresholds.gyro_mean;
         w.disturbed = w.gyro_var > thresholds.gyro_var
             || w.accel_var > thresholds.accel_var
             || w.gyro_mean > thresholds.gyro_mean
             || w.accel_mean > thresholds.accel_mean
-            || w.vibrating;
+            || correlated;
     }
     // Merge disturbed windows (sample ranges) into intervals.
     let mut ranges: Vec<(usize, usize)> = Vec::new();
