@@ -507,14 +507,15 @@ pub fn static_span(log: &ImuLog, motion: MotionPolicy) -> Result<StaticSpan, Ali
 }
 
 /// Smallest turn about the vertical (rad) between two static positions for `auto` to
-/// pick a position method: 45°. Two positions separate the east gyro bias from the
-/// heading through the change of its projection, 2·sin(Δψ/2) of the bias (2 at 180°):
-/// below 45° that is under 0.77, the heading σ more than 2.6× the half-turn's.
+/// pick a position method: 45°. Two positions of T seconds each Δψ apart give heading
+/// information 2T·sin²(Δψ/2)·(Ω cos L/ARW)² with the horizontal gyro bias separated
+/// (docs/aligners.md, multi-position): the heading σ is 1/sin(Δψ/2) × the half turn's,
+/// 2.6× at 45°.
 pub const MIN_POSITION_TURN: f64 = 45.0 * taraz_imu::units::DEG;
 
 /// Largest departure of a turn from 180° (rad) for `auto` to call two positions a
-/// two-position log (20°: the half-turn's gain 2·sin(Δψ/2) within 1.5 %); other turns,
-/// or more positions, make it multi-position.
+/// two-position log (20°: heading σ within 1/sin(80°) = 1.015× the half turn's); other
+/// turns, or more positions, make it multi-position.
 pub const HALF_TURN_TOLERANCE: f64 = 20.0 * taraz_imu::units::DEG;
 
 /// Smallest fraction of a turn's rotation that must be about the vertical (cos 30°):

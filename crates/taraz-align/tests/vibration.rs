@@ -201,6 +201,10 @@ fn a_vibration_burst_is_a_disturbed_interval() {
     }
     let quiet: f64 = r.quiet.iter().map(|q| q.duration()).sum();
     assert!(quiet > 190.0, "{quiet}");
+    // the burst's windows are labelled vibration (a small mean offset against their
+    // spread), so the description names the tone
+    let d = taraz_align::policy::describe_motion(&log, &r);
+    assert!(d.contains("vibrate at 13.0 Hz"), "{d}");
 }
 
 /// The static methods refuse the idling log naming what was seen (the tones as angles)

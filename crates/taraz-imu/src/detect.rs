@@ -144,8 +144,9 @@ pub struct WindowStat {
     /// 1 − Σ|Δω|²/(2 Σ|ω − ω̄|²) (0 for a constant window).
     pub gyro_corr: f64,
     /// Whether [`Self::gyro_corr`] exceeded the vibration limit (data thresholds only)
-    /// with the window-mean gyro test quiet: a vibration, not smooth motion (a turn or
-    /// slow sway correlates too, but moves the window mean). Either way the window is
+    /// with the window-mean offset [`Self::gyro_mean`] below half the window's spread
+    /// √[`Self::gyro_var`]: a vibration, not smooth motion (a turn or slow sway
+    /// correlates too, but as a trend on an offset mean). Either way the window is
     /// disturbed.
     pub vibrating: bool,
     /// Whether any statistic exceeded its threshold.
@@ -481,9 +482,10 @@ fn classify(
     };
     for w in &mut stats {
         let correlated = vibration_limit.is_some_and(|l| w.gyro_corr > l);
-        // smooth motion (a turn, slow sway) correlates too but moves the window mean; a
-        // vibration of many cycles per window averages out of it
-        w.vibrating = correlated && w.gyro_mean <= thresholds.gyro_mean;
+        // smooth motion (a turn, slow sway) correlates too, but within a window it is a
+        // trend on a mean far from the reference; a vibration of several cycles per
+        // window oscillates about it: its mean offset is small against its spread
+        w.vibrating = correlated && w.gyro_mean <= 0.5 * w.gyro_var.sqrt();
         w.disturbed = w.gyro_var > thresholds.gyro_var
             || w.accel_var > thresholds.accel_var
             || w.gyro_mean > thresholds.gyro_mean

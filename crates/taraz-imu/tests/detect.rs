@@ -250,3 +250,47 @@ fn motion_summary_gives_the_sway_rate_and_period() {
         "{m:?}"
     );
 }
+
+/// The vibration test is block-additive: the summary detector (blocks of one hop, the
+/// lag-1 statistic from each window's merged Σ|ω − ω̄|² and Σ|Δω|²) flags the same
+/// windows with the same lag-1 autocorrelation (to rounding) on a log whose engine runs
+/// from 20 to 40 s (0.02° at 13 Hz), and the burst is the one disturbed interval.
+#[test]
+fn vibration_test_is_the_same_on_the_stream_summary() {
+    use taraz_imu::detect::{detect_static_summary, VIBRATION_CORRELATION};
+    use taraz_imu::sim::Sway;
+    let log = Scenario::new(
+        Geodetic::from_degrees(48.1, 11.6, 520.0),
+        Attitude::from_euler(0.02, -0.01, 3.5),
+        60.0,
+        200.0,
+        ImuErrorSpec::preset(taraz_imu::Grade::Navigation),
+        9,
+    )
+    .with_sway(Sway::burst(
+        Vector3::repeat(0.02 * DEG),
+        Vector3::repeat(1.0 / 13.0),
+        20.0,
+        40.0,
+    ))
+    .run()
+    .unwrap();
+    let opts = DetectorOptions::default();
+    let mem = detect_static(&log, &opts).unwrap();
+    let mut s = taraz_imu::streaming::StreamSummary::new(100).unwrap();
+    for x in &log.samples {
+        s.push(x);
+    }
+    let st = detect_static_summary(&s, log.dt, &opts).unwrap();
+    assert_eq!(mem.vibration_limit, Some(VIBRATION_CORRELATION));
+    assert_eq!(mem.windows.len(), st.windows.len());
+    for (a, b) in mem.windows.iter().zip(&st.windows) {
+        assert!((a.gyro_corr - b.gyro_corr).abs() < 1e-9, "{a:?} {b:?}");
+        assert_eq!((a.vibrating, a.disturbed), (b.vibrating, b.disturbed));
+    }
+    assert!(mem.windows.iter().filter(|w| w.vibrating).count() > 20);
+    assert_eq!(mem.disturbed.len(), 1, "{:?}", mem.disturbed);
+    let d = mem.disturbed[0];
+    assert!(d.start >= 19.0 && d.stop <= 41.0, "{d:?}");
+    assert_eq!(mem.disturbed, st.disturbed);
+}
