@@ -64,8 +64,9 @@ impl std::fmt::Display for Unresolved {
             .collect();
         write!(
             f,
-            "a periodic component (vibration) shapes the Allan curve of {} up to τ = {:.2} s, \
-             past its reliable range: the data cannot resolve the white noise",
+            "a periodic component (vibration) dominates the Allan curve of {} (a tone's \
+             nulls up to τ = {:.2} s, its 1/τ tail above a third of σ at every longer reliable \
+             τ): the data cannot resolve the white noise",
             which.join(", "),
             self.tau
         )

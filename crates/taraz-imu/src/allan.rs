@@ -388,7 +388,11 @@ impl AllanCurve {
         // whose local slope is ≥ 0. Without such a point the floor is not resolved. The
         // floor lies at or after the end of the fitted quantisation/white run (a bump at
         // short τ, e.g. undithered quantisation, is not a bias-instability floor).
-        let first = falling.last().copied().unwrap_or(0);
+        // (past a tone's reach: its ripple minima are no floor)
+        let first = falling
+            .last()
+            .copied()
+            .unwrap_or_else(|| past.iter().position(|p| *p).unwrap_or(self.tau.len()));
         let rel: Vec<usize> = (first..self.tau.len()).filter(|&i| reliable(i)).collect();
         let bias_instability = rel
             .iter()
