@@ -171,6 +171,31 @@ fn counter_cases_do_not_vibrate() {
     assert!(r.disturbed.iter().all(|d| d.stop <= 8.0 + 1e-9), "{:?}", r.disturbed);
 }
 
+/// Noise from the data stays available where no vibration hides it: the counter-cases
+/// give no `unresolved` — the RLG-like log included, whose pulse pattern at a steady rate
+/// is periodic and shapes its Allan curve like a tone (a quantised output keeps the
+/// σ·√dt fallback instead).
+#[test]
+fn noise_from_data_is_resolved_without_vibration() {
+    let site = Geodetic::from_degrees(34.246, 58.0, 380.0);
+    let opts = LogOptions {
+        noise: NoiseSource::FromData,
+        prior_accel_bias: None,
+        prior_gyro_bias: None,
+        record_history: false,
+        prior_grade: None,
+    };
+    for (name, log) in [
+        ("RLG-like", rlg_like()),
+        ("ADIS16405 fixture", adis()),
+        ("white, tactical", at_rest(Grade::Tactical, 120.0, 100.0, 3)),
+    ] {
+        let n = noise_from_data(&log).unwrap();
+        assert_eq!(n.unresolved, None, "{name}");
+        config_for_log(&log, site, Mode::UnknownAttitude, &opts).unwrap();
+    }
+}
+
 /// A vibration during part of the log (engine started at 100 s, stopped at 200 s) is a
 /// disturbed interval of the one detector; the quiet spans around it remain.
 #[test]
