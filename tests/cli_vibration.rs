@@ -77,8 +77,17 @@ fn static_methods_refuse_a_vibrating_log() {
             .unwrap();
         let err = stderr_of(&out);
         assert_eq!(out.status.code(), Some(2), "{method}: {err}");
-        assert_eq!(err.trim_end().lines().count(), 1, "{method}: one line: {err}");
-        for part in ["vibrate", "13.0 Hz ±0.0", "27.0 Hz ±0.0", "--method inertial"] {
+        assert_eq!(
+            err.trim_end().lines().count(),
+            1,
+            "{method}: one line: {err}"
+        );
+        for part in [
+            "vibrate",
+            "13.0 Hz ±0.0",
+            "27.0 Hz ±0.0",
+            "--method inertial",
+        ] {
             assert!(err.contains(part), "{method}: `{part}` missing: {err}");
         }
     }
@@ -140,7 +149,10 @@ fn auto_picks_two_position_on_a_half_turn() {
     assert!(out.status.success(), "{err}");
     let j: Value = serde_json::from_slice(&out.stdout).unwrap();
     let why = find_str(&j, "method_selection").unwrap();
-    assert!(why.contains("2 static positions") && why.contains("180.0°"), "{why}");
+    assert!(
+        why.contains("2 static positions") && why.contains("180.0°"),
+        "{why}"
+    );
     let text = serde_json::to_string(&j).unwrap();
     assert!(text.contains("\"two-position\""), "{text}");
 }

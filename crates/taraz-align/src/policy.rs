@@ -55,7 +55,10 @@ pub struct Unresolved {
 impl std::fmt::Display for Unresolved {
     fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
         let axes = |what: &str, v: &[bool; 3]| -> Option<String> {
-            let a: String = (0..3).filter(|&k| v[k]).map(|k| ["x", "y", "z"][k]).collect();
+            let a: String = (0..3)
+                .filter(|&k| v[k])
+                .map(|k| ["x", "y", "z"][k])
+                .collect();
             (!a.is_empty()).then(|| format!("{what} {a}"))
         };
         let which: Vec<String> = [axes("gyro", &self.gyro), axes("accelerometer", &self.accel)]
@@ -565,8 +568,7 @@ pub fn static_positions(
         let (a, b) = (&p[0].spans[p[0].spans.len() - 1], &p[1].spans[0]);
         let (rot, up) = taraz_imu::detect::gap_rotation(log, a, b);
         let about_down = -rot.dot(&up);
-        if about_down.abs() < MIN_POSITION_TURN
-            || about_down.abs() < VERTICAL_FRACTION * rot.norm()
+        if about_down.abs() < MIN_POSITION_TURN || about_down.abs() < VERTICAL_FRACTION * rot.norm()
         {
             return Ok(None);
         }

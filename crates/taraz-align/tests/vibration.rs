@@ -10,7 +10,7 @@ use rand::SeedableRng;
 use rand_distr::{Distribution, Normal};
 use taraz_align::policy::{
     config_for_log, methods_for, noise_from_data, require_static, static_positions, LogOptions,
-    NoiseSource, HALF_TURN_TOLERANCE, MIN_POSITION_TURN,
+    NoiseSource,
 };
 use taraz_align::{align_log, AlignConfig, AlignError, Method, Mode};
 use taraz_earth::Geodetic;
@@ -107,7 +107,10 @@ fn idling_log_vibrates_in_every_window() {
     let tones = [(13.0, 0.02), (27.0, 0.01)];
     let (num, den) = tones.iter().fold((0.0, 0.0), |(n, d), &(f, a)| {
         let p = (2.0 * std::f64::consts::PI * f * a).powi(2);
-        (n + p * (2.0 * std::f64::consts::PI * f * log.dt).cos(), d + p)
+        (
+            n + p * (2.0 * std::f64::consts::PI * f * log.dt).cos(),
+            d + p,
+        )
     });
     let expected = num / den + 1.0 / 200.0;
     assert!((expected - 0.790).abs() < 0.001, "{expected}");
@@ -120,8 +123,10 @@ fn idling_log_vibrates_in_every_window() {
     assert!(r.quiet.is_empty(), "{:?}", r.quiet);
     // the variance test alone calls it quiet (the median window is the vibration): the
     // vibration test is what refuses it
-    assert!(r.windows.iter().all(|w| w.gyro_var <= r.thresholds.gyro_var
-        && w.accel_var <= r.thresholds.accel_var));
+    assert!(r
+        .windows
+        .iter()
+        .all(|w| w.gyro_var <= r.thresholds.gyro_var && w.accel_var <= r.thresholds.accel_var));
 }
 
 /// The tones on the gyros: 13 and 27 Hz, 0.02° and 0.01°. Frequency from the lobe's
@@ -151,10 +156,23 @@ fn vibration_summary_names_the_tones() {
 /// paper's scenario.
 #[test]
 fn counter_cases_do_not_vibrate() {
-    let paper = taraz_scenario::Scenario::paper().imu_scenario(3).run().unwrap();
+    let paper = taraz_scenario::Scenario::paper()
+        .imu_scenario(3)
+        .run()
+        .unwrap();
     for (name, log, lo, hi) in [
-        ("white, industrial MEMS", at_rest(Grade::IndustrialMems, 120.0, 100.0, 1), -0.1, 0.1),
-        ("white, navigation", at_rest(Grade::Navigation, 120.0, 100.0, 2), -0.1, 0.1),
+        (
+            "white, industrial MEMS",
+            at_rest(Grade::IndustrialMems, 120.0, 100.0, 1),
+            -0.1,
+            0.1,
+        ),
+        (
+            "white, navigation",
+            at_rest(Grade::Navigation, 120.0, 100.0, 2),
+            -0.1,
+            0.1,
+        ),
         ("ADIS16405 fixture", adis(), 0.1, 0.3),
         ("RLG-like", rlg_like(), -0.2, 0.05),
         ("paper scenario", paper, -0.1, 0.1),
@@ -168,7 +186,11 @@ fn counter_cases_do_not_vibrate() {
     }
     // the ADIS fixture keeps its two settling transients and nothing else
     let r = report(&adis());
-    assert!(r.disturbed.iter().all(|d| d.stop <= 8.0 + 1e-9), "{:?}", r.disturbed);
+    assert!(
+        r.disturbed.iter().all(|d| d.stop <= 8.0 + 1e-9),
+        "{:?}",
+        r.disturbed
+    );
 }
 
 /// Noise from the data stays available where no vibration hides it: the counter-cases
@@ -240,7 +262,12 @@ fn static_methods_refuse_and_auto_picks_inertial() {
     let e = require_static(&log).unwrap_err();
     let msg = e.to_string();
     assert!(matches!(e, AlignError::MovingThroughout { .. }), "{msg}");
-    for part in ["13.0 Hz ±0.0", "27.0 Hz ±0.0", "vibrate", "--method inertial"] {
+    for part in [
+        "13.0 Hz ±0.0",
+        "27.0 Hz ±0.0",
+        "vibrate",
+        "--method inertial",
+    ] {
         assert!(msg.contains(part), "`{part}` missing: {msg}");
     }
     assert!(!msg.contains('\n'), "one line: {msg}");
@@ -251,7 +278,11 @@ fn static_methods_refuse_and_auto_picks_inertial() {
     );
     for m in Method::STATIC {
         let r = align_log(&log, &cfg, m);
-        assert!(matches!(r, Err(AlignError::Moving { .. })), "{}: {r:?}", m.name());
+        assert!(
+            matches!(r, Err(AlignError::Moving { .. })),
+            "{}: {r:?}",
+            m.name()
+        );
     }
     let (methods, why) = methods_for("auto", &log).unwrap();
     assert_eq!(methods, vec![Method::Inertial], "{why}");
@@ -268,7 +299,10 @@ fn allan_does_not_read_a_vibration_as_white_noise() {
     let o = AllanOptions::default();
     for k in 0..3 {
         let c = allan_deviation(&log.gyro_axis(k), log.dt, &o).unwrap();
-        assert!(c.oscillation_cutoff(o.slope_tolerance).is_some(), "gyro {k}");
+        assert!(
+            c.oscillation_cutoff(o.slope_tolerance).is_some(),
+            "gyro {k}"
+        );
         assert_eq!(c.noise_fit(o.slope_tolerance).white, None, "gyro {k}");
     }
     let n = noise_from_data(&log).unwrap();
@@ -282,10 +316,20 @@ fn allan_does_not_read_a_vibration_as_white_noise() {
         record_history: false,
         prior_grade: None,
     };
-    let e = config_for_log(&log, site, Mode::UnknownAttitude, &opts(NoiseSource::FromData))
-        .unwrap_err()
-        .to_string();
-    for part in ["cannot resolve the white noise", "gyro xyz", "--arw", "--vrw"] {
+    let e = config_for_log(
+        &log,
+        site,
+        Mode::UnknownAttitude,
+        &opts(NoiseSource::FromData),
+    )
+    .unwrap_err()
+    .to_string();
+    for part in [
+        "cannot resolve the white noise",
+        "gyro xyz",
+        "--arw",
+        "--vrw",
+    ] {
         assert!(e.contains(part), "`{part}` missing: {e}");
     }
     let given = NoiseSource::Given {
@@ -308,7 +352,8 @@ fn allan_reads_white_noise_past_a_tone() {
     let white = Normal::new(0.0, big_n / dt.sqrt()).unwrap();
     let x: Vec<f64> = (0..n)
         .map(|k| {
-            white.sample(&mut rng) + a * (2.0 * std::f64::consts::PI * f * k as f64 * dt + 0.3).cos()
+            white.sample(&mut rng)
+                + a * (2.0 * std::f64::consts::PI * f * k as f64 * dt + 0.3).cos()
         })
         .collect();
     let o = AllanOptions::default();
@@ -318,7 +363,11 @@ fn allan_reads_white_noise_past_a_tone() {
     let w = fit.white.expect("white noise past the tone");
     let d = fit.white_ci_fraction.unwrap();
     eprintln!("N {:.4} °/√h (true 0.15), δ {d:.3}", w / DEG_PER_SQRT_H);
-    assert!((w / big_n - 1.0).abs() < 3.0 * d, "N {} °/√h", w / DEG_PER_SQRT_H);
+    assert!(
+        (w / big_n - 1.0).abs() < 3.0 * d,
+        "N {} °/√h",
+        w / DEG_PER_SQRT_H
+    );
 }
 
 fn poses_log(headings_rolls: &[(f64, f64)], static_s: f64) -> ImuLog {
@@ -330,26 +379,56 @@ fn poses_log(headings_rolls: &[(f64, f64)], static_s: f64) -> ImuLog {
     let spec = ImuErrorSpec::white_noise(0.03, 0.03)
         .with_gyro_bias(Vector3::new(1.0, -1.0, 0.5) * DEG_PER_H)
         .with_accel_bias(Vector3::new(200.0, -150.0, 250.0) * MICRO_G);
-    PoseScenario::new(site, PoseSchedule::new(poses, static_s, 20.0), 100.0, spec, 23)
-        .run()
-        .unwrap()
-        .log
+    PoseScenario::new(
+        site,
+        PoseSchedule::new(poses, static_s, 20.0),
+        100.0,
+        spec,
+        23,
+    )
+    .run()
+    .unwrap()
+    .log
 }
+
+/// A named pose list (heading, extra roll; degrees) and the method `auto` must pick.
+type Case = (&'static str, Vec<(f64, f64)>, Method);
 
 /// `auto` on position logs (examples/scenarios/two-position-turn.toml-like: tactical,
 /// 45° N, a 20-s turn between statics): a half turn is two-position; quarter turns, or a
 /// 90° turn between two positions, multi-position; a turn below 45° or about a horizontal
 /// axis is no position change about the vertical (inertial); a log at rest, proposed.
+/// The 30° turn lies below `MIN_POSITION_TURN` (45°); the 170° one within
+/// `HALF_TURN_TOLERANCE` (20°) of a half turn, the 90° one outside it.
 #[test]
 fn auto_picks_position_methods_from_the_turns() {
-    assert!(MIN_POSITION_TURN > 44.0 * DEG && HALF_TURN_TOLERANCE < 21.0 * DEG);
-    let cases: [(&str, Vec<(f64, f64)>, Method); 6] = [
-        ("half turn", vec![(30.0, 0.0), (210.0, 0.0)], Method::TwoPosition),
-        ("170° turn", vec![(30.0, 0.0), (200.0, 0.0)], Method::TwoPosition),
-        ("quarter turns", vec![(0.0, 0.0), (90.0, 0.0), (180.0, 0.0), (270.0, 0.0)], Method::MultiPosition),
-        ("90° turn", vec![(30.0, 0.0), (120.0, 0.0)], Method::MultiPosition),
+    let cases: [Case; 6] = [
+        (
+            "half turn",
+            vec![(30.0, 0.0), (210.0, 0.0)],
+            Method::TwoPosition,
+        ),
+        (
+            "170° turn",
+            vec![(30.0, 0.0), (200.0, 0.0)],
+            Method::TwoPosition,
+        ),
+        (
+            "quarter turns",
+            vec![(0.0, 0.0), (90.0, 0.0), (180.0, 0.0), (270.0, 0.0)],
+            Method::MultiPosition,
+        ),
+        (
+            "90° turn",
+            vec![(30.0, 0.0), (120.0, 0.0)],
+            Method::MultiPosition,
+        ),
         ("30° turn", vec![(30.0, 0.0), (60.0, 0.0)], Method::Inertial),
-        ("roll 90°", vec![(30.0, 0.0), (30.0, 90.0)], Method::Inertial),
+        (
+            "roll 90°",
+            vec![(30.0, 0.0), (30.0, 90.0)],
+            Method::Inertial,
+        ),
     ];
     for (name, poses, want) in cases {
         let log = poses_log(&poses, 60.0);
@@ -373,5 +452,26 @@ fn auto_picks_position_methods_from_the_turns() {
         }
     }
     let rest = at_rest(Grade::Tactical, 120.0, 100.0, 4);
-    assert_eq!(methods_for("auto", &rest).unwrap().0, vec![Method::Proposed]);
+    assert_eq!(
+        methods_for("auto", &rest).unwrap().0,
+        vec![Method::Proposed]
+    );
+}
+
+/// White noise shows no tone: over 40 seeds (60,000 samples each) no reliable Allan point
+/// is significantly steeper than −1 and N is read on every one (the false alarm that
+/// would leave a white log without a white reading).
+#[test]
+fn white_noise_shows_no_tone() {
+    let o = AllanOptions::default();
+    let white = Normal::new(0.0, 1.0).unwrap();
+    for seed in 0..40 {
+        let mut rng = rand_chacha::ChaCha8Rng::seed_from_u64(seed);
+        let x: Vec<f64> = (0..60_000).map(|_| white.sample(&mut rng)).collect();
+        let c = allan_deviation(&x, 0.01, &o).unwrap();
+        assert_eq!(c.oscillation_cutoff(o.slope_tolerance), None, "seed {seed}");
+        let w = c.noise_fit(o.slope_tolerance).white.unwrap();
+        // N = σ·√dt = 0.1; the −1/2 points' mean δ is a few %
+        assert!((w / 0.1 - 1.0).abs() < 0.1, "seed {seed}: {w}");
+    }
 }

@@ -283,12 +283,11 @@ impl AllanCurve {
         let k = self.tau.len();
         (1..k.saturating_sub(1))
             .filter(|&i| self.m[i] * 20 <= self.n)
-            .filter(|&i| {
+            .rfind(|&i| {
                 let sd = (ci[i - 1].powi(2) + ci[i + 1].powi(2)).sqrt()
                     / (self.tau[i + 1] / self.tau[i - 1]).ln();
                 slopes[i] < -1.0 - 2.0 * slope_tolerance - 3.0 * sd
             })
-            .last()
     }
 
     /// The points past a tone's reach: after the last steep point (see

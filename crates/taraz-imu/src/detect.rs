@@ -673,7 +673,8 @@ pub fn vibration_summary(log: &ImuLog) -> Option<VibrationSummary> {
     let lobe = |k: usize| -> (f64, f64) {
         let (a, b) = (k.saturating_sub(2), (k + 2).min(half));
         let pw: f64 = power[a..=b].iter().sum();
-        let centre: f64 = (a..=b).map(|i| i as f64 * power[i]).sum::<f64>() / pw.max(f64::MIN_POSITIVE);
+        let centre: f64 =
+            (a..=b).map(|i| i as f64 * power[i]).sum::<f64>() / pw.max(f64::MIN_POSITIVE);
         (pw, centre)
     };
     let mut peaks: Vec<(f64, f64, usize)> = (3..half)
