@@ -7,13 +7,11 @@
 use std::fs;
 use std::path::{Path, PathBuf};
 
-use assert_cmd::Command;
 use serde_json::Value;
 use tempfile::TempDir;
 
-fn taraz() -> Command {
-    Command::cargo_bin("taraz").unwrap()
-}
+mod common;
+use common::taraz;
 
 fn scenarios() -> PathBuf {
     Path::new(env!("CARGO_MANIFEST_DIR")).join("examples/scenarios")
@@ -129,6 +127,21 @@ fn auto_picks_inertial_on_a_vibrating_log() {
     assert!(why.contains("moving-base"), "{why}");
     let text = serde_json::to_string(&j).unwrap();
     assert!(text.contains("\"inertial\""), "{text}");
+    // The white noise the vibration hides is not printed as a number (the σ·√dt fallback
+    // there is the tones' 1.6 °/s): null per hidden axis, with the τ the tones reach.
+    let seen = &j["white_noise_seen"];
+    assert!(
+        seen["arw_deg_sqrt_h"]
+            .as_array()
+            .unwrap()
+            .iter()
+            .all(Value::is_null),
+        "{seen}"
+    );
+    assert!(
+        seen["unresolved_below_tau_s"].as_f64().unwrap() > 0.0,
+        "{seen}"
+    );
 }
 
 /// `--method auto` on examples/scenarios/two-position-turn.toml: two-position, saying

@@ -192,12 +192,23 @@ pub fn print_report(ctx: &Context, outcomes: &[Outcome]) {
         g.by_bias.name(),
         plot::sig3(g.gyro_bias_floor / DEG_PER_H)
     );
-    let s = &ctx.seen;
+    let (arw, vrw) = seen_noise(&ctx.seen);
+    let show = |v: Option<f64>| v.map_or("unresolved".to_string(), |v| format!("{v:.4}"));
     println!(
-        "  white noise seen in the data: ARW x {:.4} y {:.4} z {:.4} °/√h; VRW x {:.4} y {:.4} z {:.4} m/s/√h",
-        arw_h(s.arw[0]), arw_h(s.arw[1]), arw_h(s.arw[2]),
-        vrw_h(s.vrw[0]), vrw_h(s.vrw[1]), vrw_h(s.vrw[2]),
+        "  white noise seen in the data: ARW x {} y {} z {} °/√h; VRW x {} y {} z {} m/s/√h",
+        show(arw[0]),
+        show(arw[1]),
+        show(arw[2]),
+        show(vrw[0]),
+        show(vrw[1]),
+        show(vrw[2]),
     );
+    if let Some(u) = &ctx.seen.unresolved {
+        println!(
+            "  (unresolved: a periodic component shapes the Allan curve up to τ = {} s and hides the white noise)",
+            plot::sig3(u.tau)
+        );
+    }
     println!(
         "  filter noise: ARW {:.4} °/√h, VRW {:.4} m/s/√h ({}); priors: accel bias {} µg, gyro bias {} °/h",
         arw_h(ctx.noise.0),
@@ -374,6 +385,18 @@ fn method_json(r: &MethodReport, truth: Option<&Truth>) -> Value {
     out
 }
 
+/// The white noise seen per axis (ARW °/√h, VRW m/s/√h); `None` where a periodic
+/// component hides it (the σ·√dt fallback there is the vibration, not white noise).
+fn seen_noise(s: &DataNoise) -> ([Option<f64>; 3], [Option<f64>; 3]) {
+    let hidden = s
+        .unresolved
+        .map_or(([false; 3], [false; 3]), |u| (u.gyro, u.accel));
+    (
+        std::array::from_fn(|k| (!hidden.0[k]).then(|| arw_h(s.arw[k]))),
+        std::array::from_fn(|k| (!hidden.1[k]).then(|| vrw_h(s.vrw[k]))),
+    )
+}
+
 /// The JSON document: the last successful filter method's (else the first successful)
 /// report at the top level, the settings, and every method under `methods` (a failed one
 /// as `{ "method", "error" }`).
@@ -454,10 +477,12 @@ pub fn to_json(ctx: &Context, outcomes: &[Outcome]) -> Value {
     top["log_span_s"] = json!([ctx.full_span.0, ctx.full_span.1]);
     top["log_samples"] = json!(ctx.full_span.2);
     top["rate_hz"] = json!(ctx.rate);
+    let (arw, vrw) = seen_noise(s);
     top["white_noise_seen"] = json!({
-        "arw_deg_sqrt_h": s.arw.map(arw_h),
-        "vrw_m_s_sqrt_h": s.vrw.map(vrw_h),
+        "arw_deg_sqrt_h": arw,
+        "vrw_m_s_sqrt_h": vrw,
         "from_allan": s.from_allan,
+        "unresolved_below_tau_s": s.unresolved.map(|u| u.tau),
     });
     if let Some(t) = &ctx.truth {
         top["truth"] = json!({
