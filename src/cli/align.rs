@@ -112,6 +112,10 @@ pub struct AlignArgs {
     /// Truth file (JSON from `taraz simulate --truth`): plot errors against it and report them.
     #[arg(long, value_name = "FILE")]
     pub truth: Option<PathBuf>,
+    /// Read the whole log into memory instead of two passes over the file (the reference
+    /// path the streamed one is tested against).
+    #[arg(long, hide = true)]
+    pub in_memory: bool,
 }
 
 fn parse_triple(text: &str, what: &str) -> Result<[f64; 3], CliError> {
@@ -270,6 +274,133 @@ fn check_outputs(args: &AlignArgs) -> Result<(), CliError> {
     check_distinct(&inputs, &outputs)
 }
 
+/// What `taraz align` computed, before the outputs are written (either path).
+pub struct Prepared {
+    /// First and last time stamp and sample count of the whole log.
+    pub full_span: (f64, f64, usize),
+    /// Nominal sample interval, s.
+    pub dt: f64,
+    /// The spans used, (start, stop) s.
+    pub used: Vec<(f64, f64)>,
+    /// Every quiet span the detector found (`--auto-window`).
+    pub quiet: Vec<(f64, f64)>,
+    /// Sanity warnings on the whole log.
+    pub sanity: Vec<taraz_align::AlignWarning>,
+    /// Grade estimate of the span.
+    pub grade: taraz_align::policy::GradeEstimate,
+    /// Samples used.
+    pub samples: usize,
+    /// How the span was chosen.
+    pub how: &'static str,
+    /// Why these methods.
+    pub why: String,
+    /// Configuration and the noise seen.
+    pub setup: taraz_align::policy::LogSetup,
+    /// One outcome per method.
+    pub outcomes: Vec<Outcome>,
+}
+
+/// True when `taraz align` reads the log in two passes ([`super::align_stream`]): a
+/// file (not stdin), a static method named (`coarse`, `traditional`, `proposed`, `all`).
+fn streamable(args: &AlignArgs) -> bool {
+    let static_method = match Method::from_name(&args.method) {
+        Some(m) => !m.moving_base(),
+        None => args.method == "all",
+    };
+    !args.in_memory && args.input.rereadable() && static_method
+}
+
+/// The whole log read into memory: every method, stdin, and the refusals whose message
+/// describes the motion.
+fn prepare_in_memory(
+    args: &AlignArgs,
+    position: Geodetic,
+    mode: &Mode,
+    opts: &LogOptions,
+) -> Result<Prepared, CliError> {
+    let full = args.input.load()?;
+    let full_span = (
+        full.samples[0].t,
+        full.samples[full.len() - 1].t,
+        full.len(),
+    );
+    let (methods, why) = methods_for(&args.method, &full)?;
+    let moving = methods.iter().all(Method::moving_base);
+    // the reader's validation first: it knows the data form (rates vs increments, units)
+    // and names the span; the sanity checks then judge what passed
+    let checks = StaticChecks {
+        gravity: taraz_earth::normal_gravity(position.lat, position.height),
+        ..StaticChecks::default()
+    };
+    if !Method::from_name(&args.method).is_some_and(|m| m.moving_base()) && args.method != "auto" {
+        full.check_static(&checks)
+            .map_err(|e| CliError::from(e).context(&args.input.log.display().to_string()))?;
+    }
+    // sanity checks of the data against the site and options (static methods: a moving
+    // base legitimately turns)
+    let sanity = if moving {
+        Vec::new()
+    } else {
+        let priors = priors_for(
+            opts.prior_grade,
+            opts.prior_accel_bias,
+            opts.prior_gyro_bias,
+        )?;
+        let sc = SanityContext {
+            position,
+            earth: taraz_earth::Earth::default(),
+            mode: mode.clone(),
+            prior_accel_bias: priors.accel_bias,
+        };
+        check_log(&full, &sc)
+            .map_err(|e| CliError::from(e).context(&args.input.log.display().to_string()))?
+    };
+    if moving && args.window.len() > 1 {
+        return Err(CliError::usage(
+            "several --window are accepted by the static methods only (coarse, traditional, proposed, all); a moving-base method uses one continuous log",
+        ));
+    }
+    let sel = if moving {
+        let n = full.len();
+        Selection {
+            log: full.clone(),
+            how: "whole log (moving-base method)",
+            used: vec![(full.samples[0].t, full.samples[n - 1].t + full.dt)],
+            quiet: Vec::new(),
+        }
+    } else {
+        select_span(&full, args)?
+    };
+    let (log, how) = (&sel.log, sel.how);
+    let earth = taraz_earth::Earth::default();
+    let grade = estimate_grade(
+        log,
+        earth.omega_ie,
+        earth.gravity(position.lat, position.height),
+    );
+    let setup = config_for_log(log, position, mode.clone(), opts)?;
+    let cfg = &setup.config;
+    let results = align_methods(log.samples.iter(), cfg, &methods)?;
+    let outcomes: Vec<Outcome> = methods
+        .iter()
+        .zip(results)
+        .map(|(m, r)| (*m, r.map(|r| MethodReport::new(&r, cfg))))
+        .collect();
+    Ok(Prepared {
+        full_span,
+        dt: full.dt,
+        used: sel.used,
+        quiet: sel.quiet,
+        sanity,
+        grade,
+        samples: log.len(),
+        how,
+        why,
+        setup,
+        outcomes,
+    })
+}
+
 /// Runs `taraz align`.
 pub fn run(args: &AlignArgs) -> Result<(), CliError> {
     // Validate cheap options before reading the file.
@@ -307,13 +438,7 @@ pub fn run(args: &AlignArgs) -> Result<(), CliError> {
         None => None,
     };
 
-    let full = args.input.load()?;
     let position = Geodetic::from_degrees(args.lat, args.lon, args.height);
-    let full_span = (
-        full.samples[0].t,
-        full.samples[full.len() - 1].t,
-        full.len(),
-    );
     let mode = match known {
         Some([r, p, y]) => Mode::KnownAttitude {
             reference: Attitude::from_euler(r * DEG, p * DEG, y * DEG).c_b_n(),
@@ -332,86 +457,38 @@ pub fn run(args: &AlignArgs) -> Result<(), CliError> {
         record_history: args.plot.is_some(),
         prior_grade,
     };
-    let (methods, why) = methods_for(&args.method, &full)?;
-    let moving = methods.iter().all(Method::moving_base);
-    // the reader's validation first: it knows the data form (rates vs increments, units)
-    // and names the span; the sanity checks then judge what passed
-    let checks = StaticChecks {
-        gravity: taraz_earth::normal_gravity(position.lat, position.height),
-        ..StaticChecks::default()
-    };
-    if !Method::from_name(&args.method).is_some_and(|m| m.moving_base()) && args.method != "auto" {
-        full.check_static(&checks)
-            .map_err(|e| CliError::from(e).context(&args.input.log.display().to_string()))?;
-    }
-    // sanity checks of the data against the site and options (static methods: a moving
-    // base legitimately turns)
-    let sanity = if moving {
-        Vec::new()
+    let streamed = if streamable(args) {
+        super::align_stream::prepare(args, position, &mode, &opts)?
     } else {
-        let priors = priors_for(prior_grade, opts.prior_accel_bias, opts.prior_gyro_bias)?;
-        let sc = SanityContext {
-            position,
-            earth: taraz_earth::Earth::default(),
-            mode: mode.clone(),
-            prior_accel_bias: priors.accel_bias,
-        };
-        check_log(&full, &sc)
-            .map_err(|e| CliError::from(e).context(&args.input.log.display().to_string()))?
+        None
     };
-    if moving && args.window.len() > 1 {
-        return Err(CliError::usage(
-            "several --window are accepted by the static methods only (coarse, traditional, proposed, all); a moving-base method uses one continuous log",
-        ));
-    }
-    let sel = if moving {
-        let n = full.len();
-        Selection {
-            log: full.clone(),
-            how: "whole log (moving-base method)",
-            used: vec![(full.samples[0].t, full.samples[n - 1].t + full.dt)],
-            quiet: Vec::new(),
-        }
-    } else {
-        select_span(&full, args)?
+    let run = match streamed {
+        Some(r) => r,
+        None => prepare_in_memory(args, position, &mode, &opts)?,
     };
-    let (log, how) = (&sel.log, sel.how);
-    let earth = taraz_earth::Earth::default();
-    let grade = estimate_grade(
-        log,
-        earth.omega_ie,
-        earth.gravity(position.lat, position.height),
-    );
-    let setup = config_for_log(log, position, mode, &opts)?;
-    let cfg = &setup.config;
-    let results = align_methods(log.samples.iter(), cfg, &methods)?;
-    let outcomes: Vec<Outcome> = methods
-        .iter()
-        .zip(results)
-        .map(|(m, r)| (*m, r.map(|r| MethodReport::new(&r, cfg))))
-        .collect();
-    all_failed(&outcomes)?;
-
+    let outcomes = run.outcomes;
+    let cfg = &run.setup.config;
     let ctx = Context {
         args,
         source: args.input.log.display().to_string(),
-        full_span,
-        rate: 1.0 / full.dt,
-        window: (sel.used[0].0, sel.used[sel.used.len() - 1].1 - log.dt),
-        used: sel.used.clone(),
-        quiet: sel.quiet.clone(),
-        sanity,
-        grade,
-        samples: log.len(),
-        how,
-        why,
-        seen: setup.seen,
+        full_span: run.full_span,
+        rate: 1.0 / run.dt,
+        window: (run.used[0].0, run.used[run.used.len() - 1].1 - run.dt),
+        used: run.used.clone(),
+        quiet: run.quiet.clone(),
+        sanity: run.sanity,
+        grade: run.grade,
+        samples: run.samples,
+        how: run.how,
+        why: run.why,
+        seen: run.setup.seen,
         noise: (cfg.noise.gyro_arw().max(), cfg.noise.accel_vrw().max()),
-        origin: setup.origin,
+        origin: run.setup.origin,
         known,
         truth,
         priors: (cfg.priors.accel_bias, cfg.priors.gyro_bias),
     };
+    all_failed(&outcomes)?;
     // Compute every output first, then write them all (or none), then the report.
     let json_to_stdout = args.json.as_deref() == Some("-");
     let mut out = Outputs::new();

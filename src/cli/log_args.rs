@@ -8,7 +8,7 @@ use clap::{Args, ValueEnum};
 use taraz_imu::io::{
     AccelUnit, AngleUnit, ColumnNames, GyroUnit, ImuReader, ReadOptions, TimeUnit,
 };
-use taraz_imu::{AxisMap, DataForm, ImuLog};
+use taraz_imu::{AxisMap, DataForm, ImuLog, ImuSample};
 
 use super::cli_error::CliError;
 
@@ -184,26 +184,98 @@ impl LogArgs {
             LogFormat::Kfgins => ImuReader::kf_gins(src, opts)?.collect_log(&name),
         }
         .map_err(|e| CliError::from(e).context(&name))?;
-        if self.angle_units.is_some() && log.meta.form == DataForm::Rate {
+        self.check_read(&name, log.meta.form, log.len())?;
+        match &self.calibration {
+            Some(path) => {
+                let cal = self.read_calibration(path)?;
+                Ok(taraz_calib::apply_log(&cal, &log))
+            }
+            None => Ok(log),
+        }
+    }
+
+    /// The checks of what was read (`n` samples of form `form` from `name`).
+    fn check_read(&self, name: &str, form: DataForm, n: usize) -> Result<(), CliError> {
+        if self.angle_units.is_some() && form == DataForm::Rate {
             return Err(CliError::usage(format!(
                 "--angle-units does not apply to {name}: its gyro columns hold rates, not \
                  increments Δθ; drop --angle-units (rates in degrees: --gyro-units deg/s)"
             )));
         }
-        if log.len() < 2 {
+        if n < 2 {
             return Err(CliError::usage(format!(
-                "{name}: {} sample(s), expected at least 2",
-                log.len()
+                "{name}: {n} sample(s), expected at least 2"
             )));
         }
-        match &self.calibration {
-            Some(path) => {
-                let cal = taraz_calib::Calibration::read(path).map_err(|e| {
-                    CliError::usage(format!("--calibration {}: {e}", path.display()))
-                })?;
-                Ok(taraz_calib::apply_log(&cal, &log))
-            }
-            None => Ok(log),
+        Ok(())
+    }
+
+    fn read_calibration(
+        &self,
+        path: &std::path::Path,
+    ) -> Result<taraz_calib::Calibration, CliError> {
+        taraz_calib::Calibration::read(path)
+            .map_err(|e| CliError::usage(format!("--calibration {}: {e}", path.display())))
+    }
+
+    /// True when the log is a file that can be read more than once (not stdin).
+    pub fn rereadable(&self) -> bool {
+        self.log.as_os_str() != "-"
+    }
+
+    /// Opens the log file for one pass over its validated samples (calibrated with
+    /// `--calibration`), in memory bounded by one line.
+    pub fn open_pass(&self) -> Result<LogPass, CliError> {
+        let opts = self.read_options()?;
+        let name = self.log.display().to_string();
+        let file = std::fs::File::open(&self.log)
+            .map_err(|e| CliError::usage(format!("cannot open {name}: {e}")))?;
+        let src: Box<dyn BufRead> = Box::new(BufReader::new(file));
+        let reader = match self.format {
+            LogFormat::Csv => ImuReader::csv(src, opts),
+            LogFormat::Kfgins => ImuReader::kf_gins(src, opts),
         }
+        .map_err(|e| CliError::from(e).context(&name))?;
+        let cal = match &self.calibration {
+            Some(path) => Some(self.read_calibration(path)?),
+            None => None,
+        };
+        Ok(LogPass { reader, cal, name })
+    }
+
+    /// [`Self::load`]'s checks after a pass that read `n` samples.
+    pub fn check_pass(&self, pass: &LogPass, n: usize) -> Result<(), CliError> {
+        self.check_read(&pass.name, pass.reader.meta(&pass.name).form, n)
+    }
+}
+
+/// One pass over a log file ([`LogArgs::open_pass`]).
+pub struct LogPass {
+    reader: ImuReader<Box<dyn BufRead>>,
+    cal: Option<taraz_calib::Calibration>,
+    name: String,
+}
+
+impl LogPass {
+    /// The next sample (`None` at the end); a read error names the file.
+    pub fn next_sample(&mut self) -> Result<Option<ImuSample>, CliError> {
+        match self.reader.next() {
+            None => Ok(None),
+            Some(Err(e)) => Err(CliError::from(e).context(&self.name)),
+            Some(Ok(s)) => Ok(Some(match &self.cal {
+                Some(c) => taraz_calib::apply(c, &s),
+                None => s,
+            })),
+        }
+    }
+
+    /// Nominal interval (s), once two samples were read (1 s before, as `collect_log`).
+    pub fn dt(&self) -> f64 {
+        self.reader.nominal_dt().unwrap_or(1.0)
+    }
+
+    /// Data form of the file.
+    pub fn form(&self) -> DataForm {
+        self.reader.meta(&self.name).form
     }
 }

@@ -6,6 +6,7 @@ use clap::{Parser, Subcommand};
 
 pub mod align;
 pub mod align_output;
+pub mod align_stream;
 pub mod allan;
 pub mod calibrate;
 pub mod cli_error;

@@ -10,8 +10,8 @@ use nalgebra::Vector3;
 use taraz_earth::Geodetic;
 use taraz_imu::allan::{allan_deviation, AllanOptions};
 use taraz_imu::detect::{
-    detect_static, detect_static_summary, merge_quiet, motion_summary, DetectorOptions,
-    MergeOptions, QuietGroup, StaticReport,
+    detect_static, detect_static_summary, merge_quiet, motion_summary, AttitudeChange,
+    DetectorOptions, MergeOptions, QuietGroup, StaticReport,
 };
 use taraz_imu::streaming::{BlockStats, StreamSummary};
 use taraz_imu::{Grade, ImuErrorSpec, ImuLog, SensorErrors};
@@ -90,26 +90,58 @@ pub fn noise_from_prefix<'a, I>(samples: I, dt: f64, cap: usize) -> Result<DataN
 where
     I: IntoIterator<Item = &'a taraz_imu::ImuSample>,
 {
-    let mut cols: [Vec<f64>; 6] = Default::default();
+    let mut p = NoisePrefix::new(cap);
     for s in samples.into_iter().take(cap) {
-        for k in 0..3 {
-            cols[k].push(s.gyro[k]);
-            cols[k + 3].push(s.accel[k]);
+        p.push(s);
+    }
+    p.noise(dt)
+}
+
+/// The axis columns of the first `cap` samples of a stream, fed one sample at a time:
+/// [`noise_from_prefix`] for a caller that reads the span from a file.
+#[derive(Debug, Clone, Default)]
+pub struct NoisePrefix {
+    cols: [Vec<f64>; 6],
+    cap: usize,
+}
+
+impl NoisePrefix {
+    /// Keeps at most `cap` samples (e.g. [`NOISE_PREFIX_SAMPLES`]).
+    pub fn new(cap: usize) -> Self {
+        NoisePrefix {
+            cols: Default::default(),
+            cap,
         }
     }
-    let mut out = DataNoise {
-        arw: [0.0; 3],
-        vrw: [0.0; 3],
-        from_allan: true,
-    };
-    for k in 0..3 {
-        let (g, ga) = white_density(&cols[k], dt)?;
-        let (a, aa) = white_density(&cols[k + 3], dt)?;
-        out.arw[k] = g;
-        out.vrw[k] = a;
-        out.from_allan &= ga && aa;
+
+    /// Adds the next sample (ignored once `cap` are held).
+    pub fn push(&mut self, s: &taraz_imu::ImuSample) {
+        if self.cols[0].len() >= self.cap {
+            return;
+        }
+        for k in 0..3 {
+            self.cols[k].push(s.gyro[k]);
+            self.cols[k + 3].push(s.accel[k]);
+        }
     }
-    Ok(out)
+
+    /// White-noise densities of the samples held (interval `dt`, s), as
+    /// [`noise_from_data`]. Errors as [`white_density`].
+    pub fn noise(&self, dt: f64) -> Result<DataNoise, AlignError> {
+        let mut out = DataNoise {
+            arw: [0.0; 3],
+            vrw: [0.0; 3],
+            from_allan: true,
+        };
+        for k in 0..3 {
+            let (g, ga) = white_density(&self.cols[k], dt)?;
+            let (a, aa) = white_density(&self.cols[k + 3], dt)?;
+            out.arw[k] = g;
+            out.vrw[k] = a;
+            out.from_allan &= ga && aa;
+        }
+        Ok(out)
+    }
 }
 
 /// 1σ of a preset's bias: the fixed part as its RMS over the axes, the turn-on σ and the
@@ -257,6 +289,37 @@ pub fn config_for_log(
     opts: &LogOptions,
 ) -> Result<LogSetup, AlignError> {
     let seen = noise_from_data(log)?;
+    setup_from(seen, log.dt, position, mode, opts, |cfg| {
+        raise_priors_to_data(cfg, log)
+    })
+}
+
+/// [`config_for_log`] for a span known through its one-pass [`StreamSummary`]
+/// (interval `dt`, s) and the white noise `seen` in it ([`NoisePrefix::noise`]): priors
+/// raised by [`raise_priors_to_summary`], everything else the same rules.
+pub fn config_for_summary(
+    summary: &StreamSummary,
+    dt: f64,
+    seen: DataNoise,
+    position: Geodetic,
+    mode: Mode,
+    opts: &LogOptions,
+) -> Result<LogSetup, AlignError> {
+    setup_from(seen, dt, position, mode, opts, |cfg| {
+        raise_priors_to_summary(cfg, summary, dt)
+    })
+}
+
+/// The rules of [`config_for_log`] given the noise seen, the interval `dt` (s) and how
+/// the priors are raised to the data.
+fn setup_from(
+    seen: DataNoise,
+    dt: f64,
+    position: Geodetic,
+    mode: Mode,
+    opts: &LogOptions,
+    raise_priors: impl FnOnce(&mut AlignConfig),
+) -> Result<LogSetup, AlignError> {
     let (noise, origin, grade): (ImuNoise, NoiseOrigin, Option<Grade>) = match opts.noise {
         NoiseSource::Grade(g) => {
             let s = ImuErrorSpec::preset(g);
@@ -303,9 +366,9 @@ pub fn config_for_log(
     let mut config = AlignConfig::new(position, mode, noise);
     let grade = opts.prior_grade.or(grade);
     config.priors = priors_for(grade, opts.prior_accel_bias, opts.prior_gyro_bias)?;
-    raise_priors_to_data(&mut config, log);
+    raise_priors(&mut config);
     config.record_history = opts.record_history;
-    timing_for(1.0 / log.dt)?.apply(&mut config);
+    timing_for(1.0 / dt)?.apply(&mut config);
     config.validate()?;
     Ok(LogSetup {
         config,
@@ -656,34 +719,33 @@ pub fn describe_motion(log: &ImuLog, report: &StaticReport) -> String {
 /// what the gyros showed.
 pub fn choose_span(log: &ImuLog, opts: &SpanOptions) -> Result<SpanChoice, AlignError> {
     let report = detect_static(log, &DetectorOptions::default()).map_err(imu_err)?;
-    let whole = report.is_static();
-    let merge = MergeOptions {
-        min_quiet: opts.min_quiet,
+    let merge = span_merge_options(&report, opts);
+    let groups = merge_quiet(log, &report, &merge).map_err(imu_err)?;
+    span_choice(report, groups).map_err(|report| AlignError::MovingThroughout {
+        what: no_quiet_span(opts, &describe_motion(log, &report)),
+    })
+}
+
+/// The merge options of [`choose_span`]: `opts`, with every quiet span kept when the
+/// whole log is quiet.
+fn span_merge_options(report: &StaticReport, opts: &SpanOptions) -> MergeOptions {
+    MergeOptions {
+        min_quiet: if report.is_static() {
+            0.0
+        } else {
+            opts.min_quiet
+        },
         max_gap: opts.max_gap,
         ..MergeOptions::default()
-    };
-    let groups = if whole {
-        merge_quiet(
-            log,
-            &report,
-            &MergeOptions {
-                min_quiet: 0.0,
-                ..merge
-            },
-        )
-        .map_err(imu_err)?
-    } else {
-        merge_quiet(log, &report, &merge).map_err(imu_err)?
-    };
-    if groups.is_empty() {
-        return Err(AlignError::MovingThroughout {
-            what: format!(
-                "no quiet span of {} s or more: {}",
-                opts.min_quiet,
-                describe_motion(log, &report)
-            ),
-        });
     }
+}
+
+/// The [`SpanChoice`] of the groups, or the report back when there is none.
+fn span_choice(report: StaticReport, groups: Vec<QuietGroup>) -> Result<SpanChoice, StaticReport> {
+    if groups.is_empty() {
+        return Err(report);
+    }
+    let whole = report.is_static();
     Ok(SpanChoice {
         report,
         groups,
@@ -691,20 +753,37 @@ pub fn choose_span(log: &ImuLog, opts: &SpanOptions) -> Result<SpanChoice, Align
     })
 }
 
+fn no_quiet_span(opts: &SpanOptions, motion: &str) -> String {
+    format!("no quiet span of {} s or more: {motion}", opts.min_quiet)
+}
+
+/// A refusal whose message describes the motion ([`describe_motion`]), which needs the
+/// samples: a caller holding only a [`StreamSummary`] reads the log to phrase it.
+#[derive(Debug, Clone, PartialEq)]
+pub struct NeedsSamples(pub StaticReport);
+
 /// The refusal of a disturbed log under [`MotionPolicy::Refuse`]: when less than half of
 /// it is quiet, [`AlignError::MovingThroughout`] describing the motion, else
 /// [`AlignError::Moving`] naming the first disturbed interval.
 pub fn refusal(log: &ImuLog, report: &StaticReport) -> Option<AlignError> {
-    let first = report.disturbed.first()?;
-    if report.quiet_fraction(log.len()) < 0.5 {
-        Some(AlignError::MovingThroughout {
+    refusal_of(report, log.len()).map(|r| {
+        r.unwrap_or_else(|_| AlignError::MovingThroughout {
             what: describe_motion(log, report),
         })
+    })
+}
+
+/// [`refusal`] from the report of `n` samples alone: `Err(())` when the message must
+/// describe the motion.
+fn refusal_of(report: &StaticReport, n: usize) -> Option<Result<AlignError, ()>> {
+    let first = report.disturbed.first()?;
+    if report.quiet_fraction(n) < 0.5 {
+        Some(Err(()))
     } else {
-        Some(AlignError::Moving {
+        Some(Ok(AlignError::Moving {
             start: first.start,
             end: first.stop,
-        })
+        }))
     }
 }
 
@@ -715,6 +794,22 @@ pub fn require_static(log: &ImuLog) -> Result<StaticReport, AlignError> {
     match refusal(log, &report) {
         Some(e) => Err(e),
         None => Ok(report),
+    }
+}
+
+/// [`require_static`] on a one-pass [`StreamSummary`] (interval `dt`, s): the outer
+/// error is the detector's or [`refusal`]'s; `Ok(Err(NeedsSamples))` when the refusal
+/// describes the motion (the caller reads the samples for [`refusal`]).
+pub fn require_static_summary(
+    summary: &StreamSummary,
+    dt: f64,
+) -> Result<Result<StaticReport, NeedsSamples>, AlignError> {
+    let report =
+        detect_static_summary(summary, dt, &DetectorOptions::default()).map_err(imu_err)?;
+    match refusal_of(&report, summary.len()) {
+        Some(Ok(e)) => Err(e),
+        Some(Err(())) => Ok(Err(NeedsSamples(report))),
+        None => Ok(Ok(report)),
     }
 }
 
@@ -732,8 +827,23 @@ pub fn windows_group(log: &ImuLog, windows: &[(usize, usize)]) -> Result<QuietGr
             stop: log.samples[end - 1].t + log.dt,
         })
         .collect();
-    let mut joins = Vec::new();
     let m = MergeOptions::default();
+    group_windows(spans, |_, a, b| {
+        taraz_imu::detect::attitude_change(log, a, b, m.false_alarm, m.margin).map_err(imu_err)
+    })
+}
+
+/// The checks of [`windows_group`] on `spans`, `change(k, a, b)` the attitude change
+/// from window `k` (`a`) to window `k + 1` (`b`), asked only when they do not overlap.
+fn group_windows(
+    spans: Vec<taraz_imu::detect::Interval>,
+    mut change: impl FnMut(
+        usize,
+        &taraz_imu::detect::Interval,
+        &taraz_imu::detect::Interval,
+    ) -> Result<AttitudeChange, AlignError>,
+) -> Result<QuietGroup, AlignError> {
+    let mut joins = Vec::new();
     for (k, p) in spans.windows(2).enumerate() {
         if p[1].first < p[0].end {
             return Err(AlignError::Config(format!(
@@ -742,8 +852,7 @@ pub fn windows_group(log: &ImuLog, windows: &[(usize, usize)]) -> Result<QuietGr
                 k + 2
             )));
         }
-        let c = taraz_imu::detect::attitude_change(log, &p[0], &p[1], m.false_alarm, m.margin)
-            .map_err(imu_err)?;
+        let c = change(k, &p[0], &p[1])?;
         if !c.unchanged() {
             return Err(AlignError::Config(format!(
                 "windows {} and {} differ in attitude (tilt {:.4}°, threshold {:.4}°; rotation between them {:.4}°, threshold {:.4}°): they cannot be used together — align each on its own",
@@ -758,4 +867,228 @@ pub fn windows_group(log: &ImuLog, windows: &[(usize, usize)]) -> Result<QuietGr
         joins.push(c);
     }
     Ok(QuietGroup { spans, joins })
+}
+
+// ---------------------------------------------------------------------------------------
+// Span choice from a one-pass summary (a file read twice; see docs/performance.md,
+// "Memory"). The attitude change across a gap needs the rotation integrated over the
+// gap's samples with the two spans' mean rate removed: the spans' statistics come from
+// the summary, the rotation from a pass over the gap ([`GapRotation`]).
+
+/// A quiet span (or a given window) with its statistics.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct SpanStats {
+    /// Where the span lies.
+    pub span: taraz_imu::detect::Interval,
+    /// Its statistics (means, first-difference sums).
+    pub stats: BlockStats,
+}
+
+/// The rotation integrated over the samples of a gap (`first..end`, indices of the log)
+/// between two spans, ω̄ of the spans removed, one sample at a time:
+/// `q ← q · exp((ω_k − ω̄) dt)` as in [`taraz_imu::detect::attitude_change`].
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct GapRotation {
+    /// First sample of the gap.
+    pub first: usize,
+    /// One past its last sample.
+    pub end: usize,
+    w_ref: Vector3<f64>,
+    dt: f64,
+    q: nalgebra::UnitQuaternion<f64>,
+}
+
+impl GapRotation {
+    /// The gap between spans `a` and `b` (a before b) of a log with interval `dt` (s).
+    pub fn between(a: &SpanStats, b: &SpanStats, dt: f64) -> Self {
+        let (na, nb) = (a.stats.n as f64, b.stats.n as f64);
+        GapRotation {
+            first: a.span.end,
+            end: b.span.first,
+            w_ref: (a.stats.mean_gyro * na + b.stats.mean_gyro * nb) / (na + nb),
+            dt,
+            q: nalgebra::UnitQuaternion::identity(),
+        }
+    }
+
+    /// Adds sample `index` of the log (ignored outside the gap; call in sample order).
+    pub fn push(&mut self, index: usize, s: &taraz_imu::ImuSample) {
+        if (self.first..self.end).contains(&index) {
+            self.q *= nalgebra::UnitQuaternion::from_scaled_axis((s.gyro - self.w_ref) * self.dt);
+        }
+    }
+
+    /// Rotation angle so far, rad.
+    pub fn angle(&self) -> f64 {
+        self.q.angle()
+    }
+}
+
+/// [`taraz_imu::detect::attitude_change`] from the two spans' statistics and the gap's
+/// rotation (same formulas: tilt of the mean specific force, rotation over the gap, χ²
+/// thresholds from the first-difference noise; equal to rounding).
+pub fn attitude_change_summary(
+    a: &SpanStats,
+    b: &SpanStats,
+    gap: &GapRotation,
+    false_alarm: f64,
+    margin: f64,
+) -> Result<AttitudeChange, AlignError> {
+    if !(false_alarm.is_finite() && false_alarm > 0.0 && false_alarm < 0.5) {
+        return Err(AlignError::Config(format!(
+            "false_alarm must be in (0, 0.5) (got {false_alarm})"
+        )));
+    }
+    if !(margin.is_finite() && margin >= 1.0) {
+        return Err(AlignError::Config(format!(
+            "margin must be a factor >= 1 (got {margin})"
+        )));
+    }
+    let (na, nb) = (a.stats.n as f64, b.stats.n as f64);
+    // per-axis first-difference variance, Σ|Δx|² / (6 (n − 1))
+    let diff = |s: &BlockStats| {
+        let k = (s.n.max(2) - 1) as f64;
+        (s.diff2_gyro / (6.0 * k), s.diff2_accel / (6.0 * k))
+    };
+    let ((ga, aa), (gb, ab)) = (diff(&a.stats), diff(&b.stats));
+    let (var_g, var_a) = (
+        (ga * na + gb * nb) / (na + nb),
+        (aa * na + ab * nb) / (na + nb),
+    );
+    let (fa, fb) = (a.stats.mean_accel, b.stats.mean_accel);
+    let tilt = fa.angle(&fb);
+    let g = 0.5 * (fa.norm() + fb.norm());
+    let tilt_sigma = (var_a * (1.0 / na + 1.0 / nb)).sqrt() / g.max(f64::MIN_POSITIVE);
+    let chi = |nu: f64| {
+        taraz_filter::chi2_quantile(1.0 - false_alarm, nu)
+            .map(f64::sqrt)
+            .map_err(|e| AlignError::Config(format!("false_alarm {false_alarm}: {e}")))
+    };
+    let (k2, k3) = (chi(2.0)?, chi(3.0)?);
+    let dt = gap.dt;
+    let m = (gap.end - gap.first) as f64;
+    let rot_sigma = (var_g * dt * dt * m + var_g / (na + nb) * (m * dt).powi(2)).sqrt();
+    Ok(AttitudeChange {
+        tilt,
+        tilt_threshold: k2 * margin * tilt_sigma,
+        rotation: gap.angle(),
+        rotation_threshold: k3 * margin * rot_sigma,
+    })
+}
+
+/// The first stage of [`choose_span`] on a one-pass [`StreamSummary`] (interval `dt`,
+/// s): the detector's report, the quiet spans [`merge_quiet`] would consider with their
+/// statistics, and the gaps between neighbours short enough to be joined, whose
+/// rotations the caller integrates in a pass over the log ([`GapRotation::push`]) before
+/// [`choose_span_summary`].
+#[derive(Debug, Clone, PartialEq)]
+pub struct SpanPlan {
+    /// The detector's report.
+    pub report: StaticReport,
+    /// The quiet spans kept (long enough), in time order.
+    pub spans: Vec<SpanStats>,
+    /// `gaps[k]`: the gap from span `k` to span `k + 1`, `None` when longer than
+    /// `max_gap` (never joined).
+    pub gaps: Vec<Option<GapRotation>>,
+    merge: MergeOptions,
+}
+
+/// Plans [`choose_span`] on a summary (see [`SpanPlan`]).
+pub fn plan_span_summary(
+    summary: &StreamSummary,
+    dt: f64,
+    opts: &SpanOptions,
+) -> Result<SpanPlan, AlignError> {
+    let report =
+        detect_static_summary(summary, dt, &DetectorOptions::default()).map_err(imu_err)?;
+    let merge = span_merge_options(&report, opts);
+    for (name, v) in [("max_gap", merge.max_gap), ("min_quiet", merge.min_quiet)] {
+        if !(v.is_finite() && v >= 0.0) {
+            return Err(imu_err(taraz_imu::ImuError::param(
+                name,
+                v,
+                "a duration >= 0 s",
+            )));
+        }
+    }
+    let mut spans = Vec::new();
+    for q in report
+        .quiet
+        .iter()
+        .filter(|q| q.duration() >= merge.min_quiet && q.end - q.first >= 2)
+    {
+        let stats = summary.span_stats(q.first, q.end).ok_or_else(|| {
+            AlignError::Imu(format!(
+                "quiet span {}..{} is not held by the summary",
+                q.first, q.end
+            ))
+        })?;
+        spans.push(SpanStats { span: *q, stats });
+    }
+    let gaps = spans
+        .windows(2)
+        .map(|p| {
+            (p[1].span.start - p[0].span.stop <= merge.max_gap)
+                .then(|| GapRotation::between(&p[0], &p[1], dt))
+        })
+        .collect();
+    Ok(SpanPlan {
+        report,
+        spans,
+        gaps,
+        merge,
+    })
+}
+
+/// [`choose_span`] from a plan whose gap rotations have been integrated: the same groups
+/// (joined when [`attitude_change_summary`] is below its thresholds), longest first.
+/// `Ok(Err(NeedsSamples))` when no span is long enough: the refusal describes the motion
+/// (read the log and call [`choose_span`] for the message).
+pub fn choose_span_summary(plan: SpanPlan) -> Result<Result<SpanChoice, NeedsSamples>, AlignError> {
+    let mut groups: Vec<QuietGroup> = Vec::new();
+    for (k, s) in plan.spans.iter().enumerate() {
+        if let (Some(g), Some(Some(gap))) =
+            (groups.last_mut(), k.checked_sub(1).map(|j| plan.gaps[j]))
+        {
+            let c = attitude_change_summary(
+                &plan.spans[k - 1],
+                s,
+                &gap,
+                plan.merge.false_alarm,
+                plan.merge.margin,
+            )?;
+            if c.unchanged() {
+                g.spans.push(s.span);
+                g.joins.push(c);
+                continue;
+            }
+        }
+        groups.push(QuietGroup {
+            spans: vec![s.span],
+            joins: Vec::new(),
+        });
+    }
+    groups.sort_by(|x, y| y.duration().total_cmp(&x.duration()));
+    Ok(span_choice(plan.report, groups).map_err(NeedsSamples))
+}
+
+/// [`windows_group`] from the windows' statistics (in time order) and the rotations over
+/// the gaps between them (`gaps[k]` from window `k` to `k + 1`, see
+/// [`GapRotation::between`]): the same checks and messages.
+pub fn windows_group_summary(
+    windows: &[SpanStats],
+    gaps: &[GapRotation],
+) -> Result<QuietGroup, AlignError> {
+    let m = MergeOptions::default();
+    let spans = windows.iter().map(|w| w.span).collect();
+    group_windows(spans, |k, _, _| {
+        let gap = gaps.get(k).ok_or_else(|| {
+            AlignError::Config(format!(
+                "no gap rotation between windows {} and {}",
+                k + 1,
+                k + 2
+            ))
+        })?;
+        attitude_change_summary(&windows[k], &windows[k + 1], gap, m.false_alarm, m.margin)
+    })
 }

@@ -43,7 +43,8 @@ pub struct BlockStats {
 }
 
 impl BlockStats {
-    fn start(index: usize, s: &ImuSample) -> Self {
+    /// The statistics of one sample, index `index` of its stream.
+    pub fn start(index: usize, s: &ImuSample) -> Self {
         BlockStats {
             first: index,
             n: 1,
@@ -59,8 +60,8 @@ impl BlockStats {
         }
     }
 
-    /// Welford update with one more sample.
-    fn push(&mut self, s: &ImuSample) {
+    /// Welford update with one more sample (the next one of the stream).
+    pub fn push(&mut self, s: &ImuSample) {
         self.n += 1;
         let k = self.n as f64;
         let dg = s.gyro - self.mean_gyro;
