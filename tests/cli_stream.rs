@@ -268,3 +268,36 @@ fn plots_are_the_same() {
     }
     assert!(fs::read(&a).unwrap() == fs::read(&b).unwrap());
 }
+
+#[test]
+fn stdin_with_one_window_keeps_only_the_window_and_gives_the_same_json() {
+    let dir = TempDir::new().unwrap();
+    let log = simulate(dir.path(), &burst(60.0), "stdin.csv");
+    let run = |args: &[&str], in_memory: bool| {
+        let mut c = taraz();
+        c.args(["align", "-"]).args(SITE).args(args);
+        if in_memory {
+            c.arg("--in-memory");
+        }
+        c.pipe_stdin(&log).unwrap().output().unwrap()
+    };
+    for args in [
+        &["--window", "5:55", "--method", "all", "--json", "-"][..],
+        &["--window", "5:55", "--attitude", "1,-2,30", "--json", "-"][..],
+        &["--window", "70:115"][..],
+        // refused the same way: a window the log does not hold, a moving log
+        &["--window", "300:400"][..],
+        &["--window", "a:b"][..],
+    ] {
+        let (s, m) = (run(args, false), run(args, true));
+        assert_eq!(s.status.code(), m.status.code(), "{args:?}");
+        assert!(s.stdout == m.stdout, "{args:?}");
+        assert_eq!(s.stderr, m.stderr, "{args:?}");
+    }
+    let j = json(&run(&["--window", "5:55", "--json", "-"], false));
+    assert_eq!(j["settings"]["span_selection"], "--window");
+    // the same as the file read in passes
+    let f = json(&align(&log, &["--window", "5:55", "--json", "-"], false));
+    assert_eq!(j["attitude_deg"], f["attitude_deg"]);
+    assert_eq!(j["accel_bias_ug"], f["accel_bias_ug"]);
+}

@@ -301,13 +301,14 @@ pub struct Prepared {
 }
 
 /// True when `taraz align` reads the log in two passes ([`super::align_stream`]): a
-/// file (not stdin), a static method named (`coarse`, `traditional`, `proposed`, `all`).
+/// file (or stdin with one `--window`), a static method named (`coarse`, `traditional`,
+/// `proposed`, `all`).
 fn streamable(args: &AlignArgs) -> bool {
     let static_method = match Method::from_name(&args.method) {
         Some(m) => !m.moving_base(),
         None => args.method == "all",
     };
-    !args.in_memory && args.input.rereadable() && static_method
+    !args.in_memory && (args.input.rereadable() || args.window.len() == 1) && static_method
 }
 
 /// The whole log read into memory: every method, stdin, and the refusals whose message

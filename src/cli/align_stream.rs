@@ -21,9 +21,10 @@ use std::rc::Rc;
 
 use taraz_align::config::Mode;
 use taraz_align::policy::{
-    choose_span_summary, config_for_summary, estimate_grade_summary, methods_for,
-    plan_span_summary, priors_for, require_static_summary, windows_group_summary, GapRotation,
-    LogOptions, NoisePrefix, SpanOptions, SpanStats, NOISE_PREFIX_SAMPLES,
+    choose_span_summary, config_for_log, config_for_summary, estimate_grade,
+    estimate_grade_summary, methods_for, plan_span_summary, priors_for, require_static_summary,
+    windows_group_summary, GapRotation, LogOptions, NoisePrefix, SpanOptions, SpanStats,
+    NOISE_PREFIX_SAMPLES,
 };
 use taraz_align::report::MethodReport;
 use taraz_align::sanity::{check_summary, SanityContext};
@@ -184,6 +185,8 @@ struct WindowAcc {
     first: usize,
     end: usize,
     stats: Option<BlockStats>,
+    /// The window's samples (stdin only: it cannot be read again).
+    keep: Option<Vec<ImuSample>>,
 }
 
 impl WindowAcc {
@@ -199,6 +202,9 @@ impl WindowAcc {
             match self.stats.as_mut() {
                 Some(st) => st.push(s),
                 None => self.stats = Some(BlockStats::start(i, s)),
+            }
+            if let Some(k) = self.keep.as_mut() {
+                k.push(*s);
             }
         }
     }
@@ -221,6 +227,12 @@ pub fn prepare(
     };
     let (methods, why) = methods_for(&args.method, &no_log)?;
 
+    // stdin is read once: bounded only for one given window (its samples are kept)
+    let stdin = !input.rereadable();
+    if stdin && args.window.len() != 1 {
+        return Ok(None);
+    }
+
     // Pass 1: the whole file into a summary (and the given windows' statistics).
     let mut pass = input.open_pass()?;
     let mut head = Vec::with_capacity(2);
@@ -234,9 +246,14 @@ pub fn prepare(
         input.check_pass(&pass, head.len())?;
     }
     let dt = pass.dt();
-    let Some(block) = block_len(dt) else {
-        return Ok(None);
+    // stdin runs no detector on the whole stream: any block length serves its checks
+    let block = match block_len(dt) {
+        Some(b) => b,
+        None if stdin => ((DetectorOptions::default().hop / dt).round() as usize).max(1),
+        None => return Ok(None),
     };
+    // the whole log's noise prefix, used when the span is the whole log
+    let mut whole_prefix = NoisePrefix::new(NOISE_PREFIX_SAMPLES);
     let mut summary = StreamSummary::new(block)?;
     let mut windows: Vec<WindowAcc> = args
         .window
@@ -246,11 +263,15 @@ pub fn prepare(
             first: 0,
             end: 0,
             stats: None,
+            keep: stdin.then(Vec::new),
         })
         .collect();
     let mut i = 0;
     let mut push = |s: &ImuSample, summary: &mut StreamSummary| {
         summary.push(s);
+        if !stdin && args.window.is_empty() {
+            whole_prefix.push(s);
+        }
         for w in windows.iter_mut() {
             w.push(i, s);
         }
@@ -407,44 +428,63 @@ pub fn prepare(
                 ),
             }
         };
-    drop(summary);
-
-    // Pass 3: the span's own summary and noise prefix.
-    let src = SpanSource {
-        input,
-        span: span.clone(),
-        dt,
-        err: Rc::new(RefCell::new(None)),
-    };
-    let mut span_summary = StreamSummary::new(block)?;
-    let mut prefix = NoisePrefix::new(NOISE_PREFIX_SAMPLES);
-    for s in src.clone() {
-        span_summary.push(&s);
-        prefix.push(&s);
-    }
-    src.check()?;
-    let samples = span.samples();
-    if span_summary.len() != samples {
-        return Err(CliError::usage(format!(
-            "{name}: the file changed while it was read; align a copy that is not being written"
-        )));
-    }
     let earth = taraz_earth::Earth::default();
-    let grade = estimate_grade_summary(
-        &span_summary,
-        dt,
-        earth.omega_ie,
-        earth.gravity(position.lat, position.height),
-    );
-    let seen = prefix.noise(dt)?;
-    drop(prefix);
-    let setup = config_for_summary(&span_summary, dt, seen, position, mode.clone(), opts)?;
-    drop(span_summary);
-
-    // Pass 4 (and 5 for the coarse start): the aligners.
+    let gravity = earth.gravity(position.lat, position.height);
+    let samples = span.samples();
+    let whole = span.restamp.is_none() && span.ranges == [(0, n)];
+    let kept = windows.first_mut().and_then(|w| w.keep.take());
+    let (grade, setup, results) = if let Some(kept) = kept {
+        // stdin and one window: the window's samples, as the in-memory path
+        drop(summary);
+        let log = ImuLog {
+            samples: kept,
+            dt,
+            meta: Default::default(),
+        };
+        let grade = estimate_grade(&log, earth.omega_ie, gravity);
+        let setup = config_for_log(&log, position, mode.clone(), opts)?;
+        let results = align_methods(log.samples.iter(), &setup.config, &methods)?;
+        (grade, setup, results)
+    } else {
+        let src = SpanSource {
+            input,
+            span: span.clone(),
+            dt,
+            err: Rc::new(RefCell::new(None)),
+        };
+        // Pass 3 (unless the span is the whole log, summarised in pass 1): the span's own
+        // summary and noise prefix.
+        let (span_summary, prefix) = if whole {
+            (summary, whole_prefix)
+        } else {
+            drop(summary);
+            drop(whole_prefix);
+            let mut span_summary = StreamSummary::new(block)?;
+            let mut prefix = NoisePrefix::new(NOISE_PREFIX_SAMPLES);
+            for s in src.clone() {
+                span_summary.push(&s);
+                prefix.push(&s);
+            }
+            src.check()?;
+            (span_summary, prefix)
+        };
+        if span_summary.len() != samples {
+            return Err(CliError::usage(format!(
+                "{name}: the file changed while it was read; align a copy that is not being \
+                 written"
+            )));
+        }
+        let grade = estimate_grade_summary(&span_summary, dt, earth.omega_ie, gravity);
+        let seen = prefix.noise(dt)?;
+        drop(prefix);
+        let setup = config_for_summary(&span_summary, dt, seen, position, mode.clone(), opts)?;
+        drop(span_summary);
+        // Pass 4 (and 5 for the coarse start): the aligners.
+        let results = align_methods(src.clone(), &setup.config, &methods)?;
+        src.check()?;
+        (grade, setup, results)
+    };
     let cfg = &setup.config;
-    let results = align_methods(src.clone(), cfg, &methods)?;
-    src.check()?;
     let outcomes: Vec<Outcome> = methods
         .iter()
         .zip(results)

@@ -223,14 +223,21 @@ impl LogArgs {
         self.log.as_os_str() != "-"
     }
 
-    /// Opens the log file for one pass over its validated samples (calibrated with
-    /// `--calibration`), in memory bounded by one line.
+    /// Opens the log (a file, or stdin for `-`: one pass only) for a pass over its
+    /// validated samples (calibrated with `--calibration`), in memory bounded by one line.
     pub fn open_pass(&self) -> Result<LogPass, CliError> {
         let opts = self.read_options()?;
-        let name = self.log.display().to_string();
-        let file = std::fs::File::open(&self.log)
-            .map_err(|e| CliError::usage(format!("cannot open {name}: {e}")))?;
-        let src: Box<dyn BufRead> = Box::new(BufReader::new(file));
+        let src: Box<dyn BufRead>;
+        let name = if self.rereadable() {
+            let name = self.log.display().to_string();
+            let file = std::fs::File::open(&self.log)
+                .map_err(|e| CliError::usage(format!("cannot open {name}: {e}")))?;
+            src = Box::new(BufReader::new(file));
+            name
+        } else {
+            src = Box::new(std::io::stdin().lock());
+            "stdin".to_string()
+        };
         let reader = match self.format {
             LogFormat::Csv => ImuReader::csv(src, opts),
             LogFormat::Kfgins => ImuReader::kf_gins(src, opts),
