@@ -143,6 +143,9 @@ fn static_log_gives_the_same_json_and_report_for_every_static_method() {
         &["--window", "20.01:87.3", "--method", "all", "--json", "-"],
     ));
     assert_eq!(j["settings"]["span_selection"], "--window");
+    // a window holding the whole log
+    let j = json(&same(&log, &["--window", "0:1000", "--json", "-"]));
+    assert_eq!(j["settings"]["span_selection"], "--window");
 }
 
 #[test]
@@ -300,4 +303,28 @@ fn stdin_with_one_window_keeps_only_the_window_and_gives_the_same_json() {
     let f = json(&align(&log, &["--window", "5:55", "--json", "-"], false));
     assert_eq!(j["attitude_deg"], f["attitude_deg"]);
     assert_eq!(j["accel_bias_ug"], f["accel_bias_ug"]);
+}
+
+#[test]
+fn kf_gins_increments_give_the_same_json() {
+    let dir = TempDir::new().unwrap();
+    let sc = dir.path().join("k.toml");
+    fs::write(&sc, format!("{SCENARIO}{}", burst(40.0))).unwrap();
+    let log = dir.path().join("k.txt");
+    taraz()
+        .args(["simulate", "--format", "kfgins", "--scenario"])
+        .arg(&sc)
+        .arg("-o")
+        .arg(&log)
+        .assert()
+        .success();
+    for args in [
+        &["--format", "kfgins", "--auto-window", "--json", "-"][..],
+        &[
+            "--format", "kfgins", "--window", "50:110", "--method", "all", "--json", "-",
+        ][..],
+        &["--format", "kfgins"][..],
+    ] {
+        same(&log, args);
+    }
 }

@@ -431,7 +431,8 @@ pub fn prepare(
     let earth = taraz_earth::Earth::default();
     let gravity = earth.gravity(position.lat, position.height);
     let samples = span.samples();
-    let whole = span.restamp.is_none() && span.ranges == [(0, n)];
+    // (the whole log given as a window has no prefix from pass 1: read it again)
+    let whole = args.window.is_empty() && span.restamp.is_none() && span.ranges == [(0, n)];
     let kept = windows.first_mut().and_then(|w| w.keep.take());
     let (grade, setup, results) = if let Some(kept) = kept {
         // stdin and one window: the window's samples, as the in-memory path
