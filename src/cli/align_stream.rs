@@ -210,6 +210,9 @@ impl WindowAcc {
     }
 }
 
+/// The span, how it was chosen, the spans used and the quiet spans found, (start, stop) s.
+type Selected = (Span, &'static str, Vec<(f64, f64)>, Vec<(f64, f64)>);
+
 /// [`Prepared`] through passes over the file; `Ok(None)`: use the in-memory path.
 pub fn prepare(
     args: &AlignArgs,
@@ -314,120 +317,119 @@ pub fn prepare(
 
     // The span (the rules of `select_span`).
     let span_of = |s: &BlockStats| (s.t[0], s.t[1] + dt);
-    let (span, how, used, quiet): (Span, &'static str, Vec<(f64, f64)>, Vec<(f64, f64)>) =
-        if !args.window.is_empty() {
-            let mut sel = Vec::new();
-            for (w, acc) in args.window.iter().zip(&windows) {
-                parse_window(w)?;
-                let end = acc.end.max(acc.first);
-                if end - acc.first < 2 {
-                    return Err(CliError::usage(format!(
-                        "--window {w} holds {} samples; the log spans {} .. {} s",
-                        end - acc.first,
-                        total.t[0],
-                        total.t[1]
-                    )));
-                }
-                let stats = acc
-                    .stats
-                    .ok_or_else(|| CliError::usage("--window: no samples"))?;
-                sel.push(SpanStats {
-                    span: Interval {
-                        first: acc.first,
-                        end,
-                        start: stats.t[0],
-                        stop: stats.t[1] + dt,
-                    },
-                    stats,
-                });
+    let (span, how, used, quiet): Selected = if !args.window.is_empty() {
+        let mut sel = Vec::new();
+        for (w, acc) in args.window.iter().zip(&windows) {
+            parse_window(w)?;
+            let end = acc.end.max(acc.first);
+            if end - acc.first < 2 {
+                return Err(CliError::usage(format!(
+                    "--window {w} holds {} samples; the log spans {} .. {} s",
+                    end - acc.first,
+                    total.t[0],
+                    total.t[1]
+                )));
             }
-            sel.sort_unstable_by_key(|w| (w.span.first, w.span.end));
-            if sel.len() == 1 {
-                let w = &sel[0];
-                (
-                    Span {
-                        ranges: vec![(w.span.first, w.span.end)],
-                        restamp: None,
-                    },
-                    "--window",
-                    vec![span_of(&w.stats)],
-                    Vec::new(),
-                )
-            } else {
-                let mut gaps: Vec<GapRotation> = sel
-                    .windows(2)
-                    .map(|p| GapRotation::between(&p[0], &p[1], dt))
-                    .collect();
-                scan_gaps(input, &mut gaps.iter_mut().collect::<Vec<_>>())?;
-                let group = windows_group_summary(&sel, &gaps)
-                    .map_err(|e| CliError::usage(format!("--window: {e}")))?;
-                (
-                    Span {
-                        ranges: group.spans.iter().map(|s| (s.first, s.end)).collect(),
-                        restamp: Some(group.spans[0].start),
-                    },
-                    "several --window (joined)",
-                    group.spans.iter().map(|s| (s.start, s.stop)).collect(),
-                    Vec::new(),
-                )
-            }
-        } else if args.auto_window {
-            let sopts = SpanOptions {
-                min_quiet: args.min_quiet,
-                ..SpanOptions::default()
-            };
-            let auto = |e: AlignError| CliError::usage(format!("--auto-window: {e}"));
-            let mut plan = plan_span_summary(&summary, dt, &sopts).map_err(auto)?;
-            scan_gaps(
-                input,
-                &mut plan.gaps.iter_mut().flatten().collect::<Vec<_>>(),
-            )?;
-            let choice = match choose_span_summary(plan).map_err(auto)? {
-                Ok(c) => c,
-                Err(_) => return Ok(None),
-            };
-            let best = &choice.groups[0];
-            let how = if choice.whole {
-                "auto-window (whole log is quiet)"
-            } else if best.spans.len() > 1 {
-                "auto-window (quiet spans joined across short bursts)"
-            } else {
-                "auto-window (longest quiet span)"
-            };
+            let stats = acc
+                .stats
+                .ok_or_else(|| CliError::usage("--window: no samples"))?;
+            sel.push(SpanStats {
+                span: Interval {
+                    first: acc.first,
+                    end,
+                    start: stats.t[0],
+                    stop: stats.t[1] + dt,
+                },
+                stats,
+            });
+        }
+        sel.sort_unstable_by_key(|w| (w.span.first, w.span.end));
+        if sel.len() == 1 {
+            let w = &sel[0];
             (
                 Span {
-                    ranges: best.spans.iter().map(|s| (s.first, s.end)).collect(),
-                    restamp: Some(best.spans[0].start),
+                    ranges: vec![(w.span.first, w.span.end)],
+                    restamp: None,
                 },
-                how,
-                best.spans.iter().map(|s| (s.start, s.stop)).collect(),
-                choice
-                    .report
-                    .quiet
-                    .iter()
-                    .map(|q| (q.start, q.stop))
-                    .collect(),
+                "--window",
+                vec![span_of(&w.stats)],
+                Vec::new(),
             )
         } else {
-            match require_static_summary(&summary, dt) {
-                Err(e @ AlignError::Moving { .. }) => {
-                    return Err(CliError::usage(format!(
-                        "{e}; use --auto-window or --window START:END"
-                    )))
-                }
-                Err(e) => return Err(e.into()),
-                Ok(Err(_)) => return Ok(None),
-                Ok(Ok(_)) => (
-                    Span {
-                        ranges: vec![(0, n)],
-                        restamp: None,
-                    },
-                    "whole log",
-                    vec![span_of(&total)],
-                    Vec::new(),
-                ),
-            }
+            let mut gaps: Vec<GapRotation> = sel
+                .windows(2)
+                .map(|p| GapRotation::between(&p[0], &p[1], dt))
+                .collect();
+            scan_gaps(input, &mut gaps.iter_mut().collect::<Vec<_>>())?;
+            let group = windows_group_summary(&sel, &gaps)
+                .map_err(|e| CliError::usage(format!("--window: {e}")))?;
+            (
+                Span {
+                    ranges: group.spans.iter().map(|s| (s.first, s.end)).collect(),
+                    restamp: Some(group.spans[0].start),
+                },
+                "several --window (joined)",
+                group.spans.iter().map(|s| (s.start, s.stop)).collect(),
+                Vec::new(),
+            )
+        }
+    } else if args.auto_window {
+        let sopts = SpanOptions {
+            min_quiet: args.min_quiet,
+            ..SpanOptions::default()
         };
+        let auto = |e: AlignError| CliError::usage(format!("--auto-window: {e}"));
+        let mut plan = plan_span_summary(&summary, dt, &sopts).map_err(auto)?;
+        scan_gaps(
+            input,
+            &mut plan.gaps.iter_mut().flatten().collect::<Vec<_>>(),
+        )?;
+        let choice = match choose_span_summary(plan).map_err(auto)? {
+            Ok(c) => c,
+            Err(_) => return Ok(None),
+        };
+        let best = &choice.groups[0];
+        let how = if choice.whole {
+            "auto-window (whole log is quiet)"
+        } else if best.spans.len() > 1 {
+            "auto-window (quiet spans joined across short bursts)"
+        } else {
+            "auto-window (longest quiet span)"
+        };
+        (
+            Span {
+                ranges: best.spans.iter().map(|s| (s.first, s.end)).collect(),
+                restamp: Some(best.spans[0].start),
+            },
+            how,
+            best.spans.iter().map(|s| (s.start, s.stop)).collect(),
+            choice
+                .report
+                .quiet
+                .iter()
+                .map(|q| (q.start, q.stop))
+                .collect(),
+        )
+    } else {
+        match require_static_summary(&summary, dt) {
+            Err(e @ AlignError::Moving { .. }) => {
+                return Err(CliError::usage(format!(
+                    "{e}; use --auto-window or --window START:END"
+                )))
+            }
+            Err(e) => return Err(e.into()),
+            Ok(Err(_)) => return Ok(None),
+            Ok(Ok(_)) => (
+                Span {
+                    ranges: vec![(0, n)],
+                    restamp: None,
+                },
+                "whole log",
+                vec![span_of(&total)],
+                Vec::new(),
+            ),
+        }
+    };
     let earth = taraz_earth::Earth::default();
     let gravity = earth.gravity(position.lat, position.height);
     let samples = span.samples();

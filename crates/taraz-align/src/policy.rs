@@ -80,7 +80,9 @@ pub fn noise_from_data(log: &ImuLog) -> Result<DataNoise, AlignError> {
 /// Samples of a span that [`noise_from_prefix`] reads by default: 2^18 (21.8 min at
 /// 200 Hz, 12.6 MB of axis columns). White noise dominates the Allan deviation at short
 /// τ; its −1/2-slope fit from N samples has a relative error ≈ 1/√N at τ = dt (0.2 %
-/// here), so a longer span adds memory, not accuracy, to the white-noise density.
+/// here), so a longer span adds memory, not accuracy, to the white-noise density. (The fit
+/// over several τ scatters more: on a 12 h log the prefix's per-axis density was within
+/// 2.1 % of the whole log's, both within 1.2 % of the truth; docs/performance.md.)
 pub const NOISE_PREFIX_SAMPLES: usize = 1 << 18;
 
 /// [`noise_from_data`] on the first `cap` samples of a span (interval `dt`, s), in memory
@@ -741,9 +743,12 @@ fn span_merge_options(report: &StaticReport, opts: &SpanOptions) -> MergeOptions
 }
 
 /// The [`SpanChoice`] of the groups, or the report back when there is none.
-fn span_choice(report: StaticReport, groups: Vec<QuietGroup>) -> Result<SpanChoice, StaticReport> {
+fn span_choice(
+    report: StaticReport,
+    groups: Vec<QuietGroup>,
+) -> Result<SpanChoice, Box<StaticReport>> {
     if groups.is_empty() {
-        return Err(report);
+        return Err(Box::new(report));
     }
     let whole = report.is_static();
     Ok(SpanChoice {
@@ -760,7 +765,7 @@ fn no_quiet_span(opts: &SpanOptions, motion: &str) -> String {
 /// A refusal whose message describes the motion ([`describe_motion`]), which needs the
 /// samples: a caller holding only a [`StreamSummary`] reads the log to phrase it.
 #[derive(Debug, Clone, PartialEq)]
-pub struct NeedsSamples(pub StaticReport);
+pub struct NeedsSamples(pub Box<StaticReport>);
 
 /// The refusal of a disturbed log under [`MotionPolicy::Refuse`]: when less than half of
 /// it is quiet, [`AlignError::MovingThroughout`] describing the motion, else
@@ -808,7 +813,7 @@ pub fn require_static_summary(
         detect_static_summary(summary, dt, &DetectorOptions::default()).map_err(imu_err)?;
     match refusal_of(&report, summary.len()) {
         Some(Ok(e)) => Err(e),
-        Some(Err(())) => Ok(Err(NeedsSamples(report))),
+        Some(Err(())) => Ok(Err(NeedsSamples(Box::new(report)))),
         None => Ok(Ok(report)),
     }
 }
