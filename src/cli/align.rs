@@ -205,13 +205,7 @@ fn select_span(log: &ImuLog, args: &AlignArgs) -> Result<Selection, CliError> {
             .map(|q| (q.start, q.stop))
             .collect();
         let best = &choice.groups[0];
-        let how = if choice.whole {
-            "auto-window (whole log is quiet)"
-        } else if best.spans.len() > 1 {
-            "auto-window (quiet spans joined across short bursts)"
-        } else {
-            "auto-window (longest quiet span)"
-        };
+        let how = auto_how(&choice);
         return Ok(Selection {
             log: best.joined_log(log),
             how,
@@ -230,6 +224,44 @@ fn select_span(log: &ImuLog, args: &AlignArgs) -> Result<Selection, CliError> {
         how: "whole log",
         used: vec![span(0, log.len())],
         quiet: Vec::new(),
+    })
+}
+
+/// How `--auto-window` chose its span (the text of the report).
+pub(super) fn auto_how(choice: &taraz_align::policy::SpanChoice) -> &'static str {
+    if choice.whole {
+        "auto-window (whole log is quiet)"
+    } else if choice.groups[0].spans.len() > 1 {
+        "auto-window (quiet spans joined across short bursts)"
+    } else {
+        "auto-window (longest quiet span)"
+    }
+}
+
+/// The reader's at-rest checks at the site (its normal gravity).
+pub(super) fn static_checks(position: Geodetic) -> StaticChecks {
+    StaticChecks {
+        gravity: taraz_earth::normal_gravity(position.lat, position.height),
+        ..StaticChecks::default()
+    }
+}
+
+/// The sanity checks' context: the site, the mode and the accelerometer-bias prior.
+pub(super) fn sanity_context(
+    position: Geodetic,
+    mode: &Mode,
+    opts: &LogOptions,
+) -> Result<SanityContext, CliError> {
+    let priors = priors_for(
+        opts.prior_grade,
+        opts.prior_accel_bias,
+        opts.prior_gyro_bias,
+    )?;
+    Ok(SanityContext {
+        position,
+        earth: taraz_earth::Earth::default(),
+        mode: mode.clone(),
+        prior_accel_bias: priors.accel_bias,
     })
 }
 
@@ -329,10 +361,7 @@ fn prepare_in_memory(
     let moving = methods.iter().all(Method::moving_base);
     // the reader's validation first: it knows the data form (rates vs increments, units)
     // and names the span; the sanity checks then judge what passed
-    let checks = StaticChecks {
-        gravity: taraz_earth::normal_gravity(position.lat, position.height),
-        ..StaticChecks::default()
-    };
+    let checks = static_checks(position);
     if !Method::from_name(&args.method).is_some_and(|m| m.moving_base()) && args.method != "auto" {
         full.check_static(&checks)
             .map_err(|e| CliError::from(e).context(&args.input.log.display().to_string()))?;
@@ -342,17 +371,7 @@ fn prepare_in_memory(
     let sanity = if moving {
         Vec::new()
     } else {
-        let priors = priors_for(
-            opts.prior_grade,
-            opts.prior_accel_bias,
-            opts.prior_gyro_bias,
-        )?;
-        let sc = SanityContext {
-            position,
-            earth: taraz_earth::Earth::default(),
-            mode: mode.clone(),
-            prior_accel_bias: priors.accel_bias,
-        };
+        let sc = sanity_context(position, mode, opts)?;
         check_log(&full, &sc)
             .map_err(|e| CliError::from(e).context(&args.input.log.display().to_string()))?
     };

@@ -22,20 +22,20 @@ use std::rc::Rc;
 use taraz_align::config::Mode;
 use taraz_align::policy::{
     choose_span_summary, config_for_log, config_for_summary, estimate_grade,
-    estimate_grade_summary, methods_for, plan_span_summary, priors_for, require_static_summary,
+    estimate_grade_summary, methods_for, plan_span_summary, require_static_summary,
     windows_group_summary, GapRotation, LogOptions, NoisePrefix, SpanOptions, SpanStats,
     NOISE_PREFIX_SAMPLES,
 };
 use taraz_align::report::MethodReport;
-use taraz_align::sanity::{check_summary, SanityContext};
+use taraz_align::sanity::check_summary;
 use taraz_align::{align_methods, AlignError};
 use taraz_earth::Geodetic;
 use taraz_imu::detect::{DetectorOptions, Interval};
 use taraz_imu::streaming::{BlockStats, StreamSummary};
 use taraz_imu::validate::check_static_summary;
-use taraz_imu::{ImuLog, ImuSample, StaticChecks};
+use taraz_imu::{ImuLog, ImuSample};
 
-use super::align::{AlignArgs, Prepared};
+use super::align::{auto_how, sanity_context, static_checks, AlignArgs, Prepared};
 use super::align_output::Outcome;
 use super::cli_error::CliError;
 use super::common::parse_window;
@@ -296,23 +296,9 @@ pub fn prepare(
     let full_span = (total.t[0], total.t[1], n);
 
     // The reader's at-rest checks, then the sanity checks (as the in-memory path).
-    let checks = StaticChecks {
-        gravity: taraz_earth::normal_gravity(position.lat, position.height),
-        ..StaticChecks::default()
-    };
-    check_static_summary(&summary, dt, form, &checks)
+    check_static_summary(&summary, dt, form, &static_checks(position))
         .map_err(|e| CliError::from(e).context(&name))?;
-    let priors = priors_for(
-        opts.prior_grade,
-        opts.prior_accel_bias,
-        opts.prior_gyro_bias,
-    )?;
-    let sc = SanityContext {
-        position,
-        earth: taraz_earth::Earth::default(),
-        mode: mode.clone(),
-        prior_accel_bias: priors.accel_bias,
-    };
+    let sc = sanity_context(position, mode, opts)?;
     let sanity = check_summary(&summary, dt, &sc).map_err(|e| CliError::from(e).context(&name))?;
 
     // The span (the rules of `select_span`).
@@ -389,13 +375,7 @@ pub fn prepare(
             Err(_) => return Ok(None),
         };
         let best = &choice.groups[0];
-        let how = if choice.whole {
-            "auto-window (whole log is quiet)"
-        } else if best.spans.len() > 1 {
-            "auto-window (quiet spans joined across short bursts)"
-        } else {
-            "auto-window (longest quiet span)"
-        };
+        let how = auto_how(&choice);
         (
             Span {
                 ranges: best.spans.iter().map(|s| (s.first, s.end)).collect(),
