@@ -5,7 +5,7 @@
 //! drawn from the priors 0.01 °/h and 25 µg), lat 45°, 300 s at 200 Hz.
 
 use nalgebra::Vector3;
-use taraz_align::{align, align_log, AlignConfig, Method, Mode, Priors};
+use taraz_align::{align, align_log, AlignConfig, AlignError, Method, Mode, Priors};
 use taraz_earth::Geodetic;
 use taraz_imu::sim::{Scenario, Sway, Vibration};
 use taraz_imu::units::{DEG, DEG_PER_H, DEG_PER_SQRT_H, MICRO_G, MPS_PER_SQRT_H};
@@ -53,11 +53,7 @@ fn idling(seed: u64) -> (Scenario, AlignConfig) {
 /// The inertial methods: heading within 1.5× the bias floor |b_gE|/(Ω cos L) of this
 /// run's drawn gyro bias plus 3σ of the white-noise floor ARW/√T/(Ω cos L), and within
 /// 3.5σ of the printed σ (below 0.3°); attitude NEES below the χ²(3) 0.9999 quantile
-/// (21.1). The static methods (stated, not endorsed): the detector derives its thresholds
-/// from the data, and a vibration that is the same over the whole log looks quiet to it,
-/// so `align_log` runs them (input judged static, asserted here); their numbers are
-/// printed and quoted in docs/aligners.md (the traditional EKF's level error is many
-/// times its σ on this log).
+/// (21.1). The static methods refuse the log as vibrating, naming `--method inertial`.
 #[test]
 fn idling_vehicle() {
     let (s, cfg) = idling(41);
@@ -78,23 +74,15 @@ fn idling_vehicle() {
         let r = align(log.samples.iter(), &cfg, m).unwrap();
         check(m.name(), &r, &truth, floor, noise);
     }
+    // The static methods refuse the log: the detector's lag-1 gyro autocorrelation test
+    // (taraz-imu detect.rs, limit 0.5; this log ≈ 0.79) sees the vibration.
     for m in [Method::Coarse, Method::Traditional, Method::Proposed] {
-        let r = align_log(&log, &cfg, m).unwrap();
-        assert_eq!(r.diagnostics.input_static, Some(true), "{}", m.name());
-        // against the mean attitude and against the one at the last sample (which
-        // carries the vibration's instantaneous angle, up to 0.03°)
-        for (what, t) in [("mean", &s.attitude), ("end", &truth)] {
-            let e = r.attitude.error_against(t);
-            let (nees, _) = r.attitude.nees(t, 1.0).unwrap();
-            eprintln!(
-                "{} (static method) vs {what}: heading error {:.4}° σ {:.4}°, level {:.2e} {:.2e} rad σ {:.2e}, NEES {nees:.1}",
-                m.name(),
-                e[2] / DEG,
-                r.attitude.sigma()[2] / DEG,
-                e[0],
-                e[1],
-                r.attitude.sigma()[0]
-            );
+        match align_log(&log, &cfg, m) {
+            Err(e @ (AlignError::Moving { .. } | AlignError::MovingThroughout { .. })) => {
+                let msg = e.to_string();
+                assert!(msg.contains("--method inertial"), "{}: {msg}", m.name())
+            }
+            other => panic!("{}: expected a refusal, got {other:?}", m.name()),
         }
     }
 }
