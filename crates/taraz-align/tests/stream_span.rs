@@ -227,12 +227,31 @@ fn config_from_the_summary_equals_config_for_log() {
             prior_accel_bias: accel,
             ..opts
         };
-        let want = config_for_log(&part, site, Mode::UnknownAttitude, &o).unwrap();
         let mut p = NoisePrefix::new(NOISE_PREFIX_SAMPLES);
         for x in samples {
             p.push(x);
         }
         let s = summary(samples);
+        // The whole log's knocks are a tone (0.5 m/s² at 9.5 Hz): noise from the data
+        // refuses it, both ways with the same message; the priors are then compared
+        // with given noise.
+        let o = if accel.is_none() {
+            let want = config_for_log(&part, site, Mode::UnknownAttitude, &o).unwrap_err();
+            let seen = p.noise(DT).unwrap();
+            assert!(seen.unresolved.is_some(), "{seen:?}");
+            let got = config_for_summary(&s, DT, seen, site, Mode::UnknownAttitude, &o);
+            assert_eq!(got.unwrap_err(), want, "the same refusal");
+            LogOptions {
+                noise: NoiseSource::Given {
+                    arw: 1e-5,
+                    vrw: 1e-4,
+                },
+                ..o
+            }
+        } else {
+            o
+        };
+        let want = config_for_log(&part, site, Mode::UnknownAttitude, &o).unwrap();
         let got = config_for_summary(
             &s,
             DT,
