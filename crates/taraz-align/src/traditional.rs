@@ -62,6 +62,11 @@ pub struct TraditionalModel {
     vertical_accel_var: f64,
 }
 
+/// Samples per nominal step of the moving-base variant ([`TraditionalAligner::moving_base`]):
+/// the two-sample coning/sculling update (`taraz_sins::ConingSculling`), the nonlinear
+/// strapdown step at half the sample rate.
+pub const MOVING_BASE_SUBSAMPLES: usize = 2;
+
 /// Factor on the start's white-noise σ in the traditional aligner's prior (see
 /// [`TraditionalAligner::from_start`]).
 pub const START_NOISE_INFLATION: f64 = 10.0;
@@ -92,17 +97,25 @@ pub(crate) fn rest_point(cfg: &AlignConfig, c_b_n: &Matrix3<f64>) -> OperatingPo
 
 impl TraditionalAligner {
     /// The moving-base variant (sway, vibration): the same 15 (+3)-state model, but the
-    /// nominal state is integrated at every sample (coning and sculling across samples,
-    /// no summing), the covariance is propagated once per update with `F` re-evaluated
-    /// at the current nominal attitude (the attitude really turns, so the first-estimate
-    /// rule of the static aligner does not apply) and discretised by the second-order
-    /// series. Start from the inertial-frame coarse solution at the first sample.
+    /// nominal state is integrated in blocks of [`MOVING_BASE_SUBSAMPLES`] samples with
+    /// the sub-samples' coning and sculling (`SummedStrapdown::compensated`; one sample
+    /// per block when the update interval is odd), the covariance is propagated once per
+    /// update with `F` re-evaluated at the current nominal attitude (the attitude really
+    /// turns, so the first-estimate rule of the static aligner does not apply) and
+    /// discretised by the second-order series. Start from the inertial-frame coarse
+    /// solution at the first sample.
     pub fn moving_base(cfg: &AlignConfig, start: &Start) -> Result<Self, AlignError> {
         let mut c = cfg.clone();
-        c.nominal_interval = 1;
+        c.nominal_interval = if cfg.update_interval % MOVING_BASE_SUBSAMPLES == 0 {
+            MOVING_BASE_SUBSAMPLES
+        } else {
+            1
+        };
         c.cov_interval = cfg.update_interval;
         let mut a = Self::from_start(&c, start)?;
         let m = a.model_mut();
+        m.mechanisation =
+            SummedStrapdown::compensated(Strapdown::new(cfg.earth), c.nominal_interval);
         m.moving = true;
         m.method = Method::Inertial;
         m.process.inner.method = taraz_filter::Discretization::SecondOrder;
@@ -319,6 +332,15 @@ impl FineModel<18, 0> for TraditionalModel {
         _bias_cov: &Matrix6<f64>,
     ) -> (Matrix3<f64>, Matrix3<f64>) {
         let mut cov = block3(&state.error.cov(), 6);
+        let mut c_b_n = state.nominal.inner.nav.attitude.c_b_n();
+        if self.moving {
+            // the samples of the open block (fewer than MOVING_BASE_SUBSAMPLES): the
+            // attitude at the last sample, not at the last block's end
+            let mut m = self.mechanisation;
+            if let Ok(Some(s)) = m.flush(&state.nominal.inner.nav) {
+                c_b_n = s.attitude.c_b_n();
+            }
+        }
         if let Some(var) = self.heading_unobservable {
             // the start's heading σ, capped at π (≥ 90° reads "unknown"), uncorrelated
             for j in 0..3 {
@@ -327,7 +349,7 @@ impl FineModel<18, 0> for TraditionalModel {
             }
             cov[(2, 2)] = var.min(std::f64::consts::PI * std::f64::consts::PI);
         }
-        (state.nominal.inner.nav.attitude.c_b_n(), cov)
+        (c_b_n, cov)
     }
 }
 

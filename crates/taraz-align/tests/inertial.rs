@@ -137,6 +137,35 @@ fn moored_ship_fine_alignment() {
     );
 }
 
+/// The moving-base EKF integrates in two-sample blocks (`MOVING_BASE_SUBSAMPLES`): a log
+/// with an odd number of increments ends inside a block, and the attitude reported is
+/// still the one at the last sample (the open block flushed at read-out). Dropping the
+/// flush leaves it one sample (10 ms) behind: ≈ 2.1 °/s × 0.01 s ≈ 3.7e-4 rad of pitch on
+/// this sway, 8× the level floor below.
+#[test]
+fn moored_ship_fine_alignment_odd_sample_count() {
+    let (s, cfg) = moored_ship(120.0, 14);
+    let log = s.run().unwrap();
+    // samples[0] has no interval: k samples give k − 1 increments; take an odd number
+    let n = if log.samples.len() % 2 == 0 {
+        log.samples.len()
+    } else {
+        log.samples.len() - 1
+    };
+    assert_eq!((n - 1) % 2, 1);
+    let samples = &log.samples[..n];
+    let (att_end, _, _) = s.truth(samples[n - 1].t);
+    let r = align(samples.iter(), &cfg, Method::Inertial).unwrap();
+    let e = attitude_error(&r.attitude.attitude, &att_end);
+    let g = cfg.earth.gravity(cfg.position.lat, cfg.position.height);
+    let vrw = VRW_M_S_SQRT_H * taraz_imu::units::MPS_PER_SQRT_H;
+    let level = 25.0 * MICRO_G * 3f64.sqrt() / g + 3.0 * vrw / 120f64.sqrt() / g;
+    eprintln!("odd count: error {e:?} rad, level bound {level:.2e}");
+    assert!(e[0].abs() < level && e[1].abs() < level, "level {e:?}");
+    let (nees, _) = r.attitude.nees(&att_end, 1.0).unwrap();
+    assert!(nees < 21.1, "attitude NEES {nees}");
+}
+
 /// Latitude-free option: the latitude from the data (the cone the apparent gravity traces
 /// about the Earth axis) on a static and on the swaying log, with biases drawn from the
 /// priors each run (so the printed σ is a claim): every error within 4σ, and the mean of

@@ -27,8 +27,8 @@ pub use attitude::{
 pub use fixed_site::FixedSite;
 pub use measurements::{PositionFix, ReferenceAttitude, ZeroVelocity};
 pub use mechanisation::{
-    nav_rates, IncrementBlocks, Increments, MechanisationError, NavRates, Strapdown,
-    SummedStrapdown,
+    nav_rates, CompensatedIncrements, ConingSculling, IncrementBlocks, Increments,
+    MechanisationError, NavRates, Strapdown, SummedStrapdown,
 };
 pub use nav::{stationary_sensor_outputs, NavState};
 pub use nominal::{AttitudeNominal, SinsNominal};

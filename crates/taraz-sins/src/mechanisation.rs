@@ -44,6 +44,11 @@
 //! intervals. Rate samples ([`Strapdown::step_rates`]) are treated as constant over the
 //! interval, so the increments are `ω Δt`, `f Δt` and the corrections vanish.
 //!
+//! Blocks of several samples ([`ConingSculling`], [`SummedStrapdown::compensated`],
+//! [`Strapdown::step_compensated`]): the coning and sculling of the sub-samples are summed
+//! at the sample rate (Savage's recursive form), and steps 1-4 run once per block with
+//! `Δθ, Δv` the block sums and `φ = Σ Δθ + β`, `u = Σ Δv + δv_scul`.
+//!
 //! Exactness at rest: with ideal stationary increments `Δθ = Cᵀζ` the nav-frame rotation and
 //! the body rotation cancel exactly (`C exp([Cᵀζ×]) = exp([ζ×]) C`), and in `Δv_sf^n` the
 //! first-order (`½ Δθ×`, `−½ ζ×`) and second-order (`⅙, −⅓, ⅙`) rotation terms cancel, so
@@ -112,6 +117,117 @@ impl Increments {
             dv: f_b * dt,
             dt,
         }
+    }
+}
+
+/// The body increments of one block of sub-samples with their coning and sculling sums
+/// ([`ConingSculling`]), the input of [`Strapdown::step_compensated`].
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct CompensatedIncrements {
+    /// `α = Σ_l Δθ_l`, rad.
+    pub dtheta: Vector3<f64>,
+    /// `υ = Σ_l Δv_l`, m/s.
+    pub dv: Vector3<f64>,
+    /// Coning `β`, rad: the block's rotation vector is `φ = α + β`.
+    pub coning: Vector3<f64>,
+    /// Sculling `δv_scul`, m/s: `u = υ + δv_scul` (the rotation compensation `½ α × u`
+    /// and the nav-frame terms are the step's).
+    pub sculling: Vector3<f64>,
+    /// Block length `Σ_l Δt_l`, s.
+    pub dt: f64,
+}
+
+const NO_BLOCK: CompensatedIncrements = CompensatedIncrements {
+    dtheta: Vector3::new(0.0, 0.0, 0.0),
+    dv: Vector3::new(0.0, 0.0, 0.0),
+    coning: Vector3::new(0.0, 0.0, 0.0),
+    sculling: Vector3::new(0.0, 0.0, 0.0),
+    dt: 0.0,
+};
+
+/// Multi-sub-sample coning and sculling: the body increments `Δθ_l`, `Δv_l` of the samples
+/// of one block are summed at the sample rate with Savage's recursive high-rate terms
+///
+/// ```text
+/// β      += ½ (α_{l−1} + Δθ_{l−1}/6) × Δθ_l
+/// δv_scul += ½ [(α_{l−1} + Δθ_{l−1}/6) × Δv_l + (υ_{l−1} + Δv_{l−1}/6) × Δθ_l]
+/// ```
+///
+/// (`α_{l−1}`, `υ_{l−1}` the sums so far in the block, `Δθ_{l−1}`, `Δv_{l−1}` the previous
+/// sample, from the previous block at `l = 1`), so the nonlinear step
+/// ([`Strapdown::step_compensated`]) runs once per block. Savage, *Strapdown Inertial
+/// Navigation Integration Algorithm Design*, Part 1 eq. for β and Part 2 for the sculling
+/// (J. Guidance, Control, and Dynamics 21(1), 21(2), 1998). One sample per block is
+/// exactly the two-sample form of [`Strapdown::step_increments`] (`Δθ_{k−1} × Δθ_k / 12`);
+/// two samples give `(1/12) Δθ₀ × Δθ₁ + (7/12) Δθ₁ × Δθ₂`, which for rates linear in time
+/// equals Miller's/Ignagni's two-sample `(2/3) Δθ₁ × Δθ₂` (both exact to third order in the
+/// step). Under classical coning (half-angle a, frequency Ω, sample interval h) the
+/// attitude drift is `a² Ω (Ω h)⁴ / 60` with 1, 2 or 4 samples per block (measured in
+/// `tests/multi_sample.rs`, within 0.2 %); the velocity error is fourth order in h too,
+/// its coefficient growing with the block (the block's second-order rotation terms
+/// `⅙ α × (α × u)` assume a constant rate). The third-order rotation-vector terms of the
+/// block (`α × (α × ω)/12`) are dropped, `O(|α|³)` per block. At rest the increments are
+/// parallel and every term vanishes.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct ConingSculling {
+    /// Accumulate `β` and `δv_scul` (`false`: plain sums, as [`IncrementBlocks`]).
+    pub enabled: bool,
+    sum: CompensatedIncrements,
+    count: usize,
+    last: Option<(Vector3<f64>, Vector3<f64>)>,
+}
+
+impl ConingSculling {
+    /// An empty accumulator with the terms on.
+    pub fn new() -> Self {
+        Self {
+            enabled: true,
+            sum: NO_BLOCK,
+            count: 0,
+            last: None,
+        }
+    }
+
+    /// Samples in the open block.
+    pub fn pending(&self) -> usize {
+        self.count
+    }
+
+    /// Adds one sample's increments (validated by the caller).
+    #[inline]
+    pub fn add(&mut self, inc: &Increments) {
+        if self.enabled {
+            let (pa, pv) = self
+                .last
+                .map_or((Vector3::zeros(), Vector3::zeros()), |(a, v)| {
+                    (a / 6.0, v / 6.0)
+                });
+            let a = self.sum.dtheta + pa;
+            let v = self.sum.dv + pv;
+            self.sum.coning += 0.5 * a.cross(&inc.dtheta);
+            self.sum.sculling += 0.5 * (a.cross(&inc.dv) + v.cross(&inc.dtheta));
+        }
+        self.sum.dtheta += inc.dtheta;
+        self.sum.dv += inc.dv;
+        self.sum.dt += inc.dt;
+        self.count += 1;
+        self.last = Some((inc.dtheta, inc.dv));
+    }
+
+    /// Takes the open block (`None` when empty); the last sample is kept for the next
+    /// block's first term.
+    pub fn take(&mut self) -> Option<CompensatedIncrements> {
+        if self.count == 0 {
+            return None;
+        }
+        self.count = 0;
+        Some(std::mem::replace(&mut self.sum, NO_BLOCK))
+    }
+}
+
+impl Default for ConingSculling {
+    fn default() -> Self {
+        Self::new()
     }
 }
 
@@ -213,8 +329,53 @@ impl Strapdown {
             }
             _ => (Vector3::zeros(), Vector3::zeros()),
         };
-        let u = inc.dv + sculling;
-        let phi = inc.dtheta + coning;
+        self.step_checked(
+            state,
+            &CompensatedIncrements {
+                dtheta: inc.dtheta,
+                dv: inc.dv,
+                coning,
+                sculling,
+                dt,
+            },
+        )
+    }
+
+    /// One step over a block of sub-samples whose coning `β` and sculling `δv_scul` were
+    /// summed at the sample rate ([`ConingSculling`]): rotation vector `φ = α + β`,
+    /// velocity `u = υ + δv_scul`, then the nav-frame part as in
+    /// [`Self::step_increments`]. [`Strapdown::coning_sculling`] is not consulted here
+    /// (the accumulator applies it).
+    pub fn step_compensated(
+        &self,
+        state: &NavState,
+        block: &CompensatedIncrements,
+    ) -> Result<NavState, MechanisationError> {
+        let dt = block.dt;
+        if !(dt.is_finite() && dt > 0.0) {
+            return Err(MechanisationError::BadTimeStep(dt));
+        }
+        let finite = |v: &Vector3<f64>| v.iter().all(|x| x.is_finite());
+        if !(finite(&block.dtheta)
+            && finite(&block.dv)
+            && finite(&block.coning)
+            && finite(&block.sculling))
+        {
+            return Err(MechanisationError::NonFiniteInput);
+        }
+        check_state(state)?;
+        self.step_checked(state, block)
+    }
+
+    /// The step proper on validated input.
+    fn step_checked(
+        &self,
+        state: &NavState,
+        block: &CompensatedIncrements,
+    ) -> Result<NavState, MechanisationError> {
+        let dt = block.dt;
+        let u = block.dv + block.sculling;
+        let phi = block.dtheta + block.coning;
 
         let c0 = state.attitude.c_b_n();
         let v0 = state.v_n;
@@ -222,13 +383,13 @@ impl Strapdown {
 
         // Predictor: terms at t_{k−1}.
         let t0 = NavTerms::at(&self.earth, &p0, &v0);
-        let v1_pred = self.velocity_update(&t0, &c0, &inc.dtheta, &u, &v0, &v0, dt);
+        let v1_pred = self.velocity_update(&t0, &c0, &block.dtheta, &u, &v0, &v0, dt);
         let (p_mid, _) = self.position_update(&p0, &v0, &v1_pred, dt);
         let v_mid = 0.5 * (v0 + v1_pred);
 
         // Corrector: terms at mid-interval.
         let tm = NavTerms::at(&self.earth, &p_mid, &v_mid);
-        let v1 = self.velocity_update(&tm, &c0, &inc.dtheta, &u, &v0, &v_mid, dt);
+        let v1 = self.velocity_update(&tm, &c0, &block.dtheta, &u, &v0, &v_mid, dt);
         let (_, p1) = self.position_update(&p0, &v0, &v1, dt);
 
         // Attitude: C_k = exp(−[ζ×]) C_{k−1} exp([φ×]).
@@ -418,6 +579,8 @@ pub struct SummedStrapdown {
     pub strapdown: Strapdown,
     blocks: IncrementBlocks,
     prev: Option<Increments>,
+    /// [`Self::compensated`]: the sub-samples' coning and sculling.
+    sub: Option<ConingSculling>,
 }
 
 impl SummedStrapdown {
@@ -427,6 +590,23 @@ impl SummedStrapdown {
             strapdown,
             blocks: IncrementBlocks::new(every),
             prev: None,
+            sub: None,
+        }
+    }
+
+    /// The moving-body variant: blocks of `every` samples whose coning and sculling are
+    /// summed at the sample rate ([`ConingSculling`], on when
+    /// [`Strapdown::coning_sculling`] is), one [`Strapdown::step_compensated`] per block —
+    /// the nonlinear step at `1/every` of the sample rate without the within-block error
+    /// of [`Self::new`] under motion.
+    pub fn compensated(strapdown: Strapdown, every: usize) -> Self {
+        let sub = ConingSculling {
+            enabled: strapdown.coning_sculling,
+            ..ConingSculling::new()
+        };
+        Self {
+            sub: Some(sub),
+            ..Self::new(strapdown, every)
         }
     }
 
@@ -437,7 +617,10 @@ impl SummedStrapdown {
 
     /// Number of samples accumulated in the open block.
     pub fn pending(&self) -> usize {
-        self.blocks.pending()
+        match &self.sub {
+            Some(sub) => sub.pending(),
+            None => self.blocks.pending(),
+        }
     }
 
     /// Adds one sample. `state` is the navigation state at the start of the open block (the
@@ -461,10 +644,40 @@ impl SummedStrapdown {
         {
             return Err(MechanisationError::NonFiniteInput);
         }
+        if let Some(sub) = self.sub.as_mut() {
+            let before = *sub;
+            sub.add(inc);
+            if sub.pending() < self.blocks.every.max(1) {
+                return Ok(None);
+            }
+            return self.step_sub(state, before);
+        }
         let before = self.blocks;
         match self.blocks.add(inc) {
             Some(sum) => self.step_block(state, sum, before),
             None => Ok(None),
+        }
+    }
+
+    /// One [`Strapdown::step_compensated`] on the open compensated block; on failure the
+    /// accumulator is restored to `before`.
+    fn step_sub(
+        &mut self,
+        state: &NavState,
+        before: ConingSculling,
+    ) -> Result<Option<NavState>, MechanisationError> {
+        let Some(sub) = self.sub.as_mut() else {
+            return Ok(None);
+        };
+        let Some(block) = sub.take() else {
+            return Ok(None);
+        };
+        match self.strapdown.step_compensated(state, &block) {
+            Ok(out) => Ok(Some(out)),
+            Err(e) => {
+                self.sub = Some(before);
+                Err(e)
+            }
         }
     }
 
@@ -494,6 +707,9 @@ impl SummedStrapdown {
     /// Integrates the open (partial) block, if any, from `state`; `None` when no sample is
     /// pending.
     pub fn flush(&mut self, state: &NavState) -> Result<Option<NavState>, MechanisationError> {
+        if let Some(sub) = self.sub {
+            return self.step_sub(state, sub);
+        }
         let before = self.blocks;
         match self.blocks.take() {
             Some(sum) => self.step_block(state, sum, before),
