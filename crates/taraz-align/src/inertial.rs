@@ -418,3 +418,87 @@ impl Aligner for InertialAligner {
         analytic_result(Method::InertialCoarse, &self.cfg, c, &s, &self.checker)
     }
 }
+
+/// The first-estimate linearisation point of the moving-base EKF
+/// ([`crate::TraditionalAligner::moving_base`]): the start attitude carried along the
+/// body's motion by the gyros, without the filter's corrections.
+///
+/// Between two covariance steps the nominal attitude moves as
+/// `Ĉ_end = exp(−[ζ×]) Ĉ⁺ B` (`Ĉ⁺` just after the last injection, `B` the product of the
+/// body increments' rotations, `ζ = ω_ie^n Δt` the nav frame's Earth rotation; the
+/// transport rate is zero at rest), so `B = Ĉ⁺ᵀ exp([ζ×]) Ĉ_end` and the point moves as
+/// `C_lin ← exp(−[ζ×]) C_lin B`. Linearising at `Ĉ` instead (every correction moving the
+/// point) makes the body-frame bias mapping `C_b^n` in `F` turn with the heading
+/// corrections — the fake rotation the static aligner avoids with a constant `F`
+/// (docs/aligners.md): with a heading known to ±1 rad (consumer-grade priors on the
+/// idling log) it took the level σ below the accelerometer-bias floor and the level error
+/// to 4.7σ. With small corrections the two points agree to first order.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub(crate) struct MotionLinearization {
+    c_lin: Matrix3<f64>,
+    anchor: Option<Matrix3<f64>>,
+    elapsed: f64,
+    w_ie_n: Vector3<f64>,
+}
+
+impl MotionLinearization {
+    /// Starts at `c_b_n` (the nominal's start attitude), Earth rate `w_ie_n` (rad/s, NED).
+    pub(crate) fn new(c_b_n: &Matrix3<f64>, w_ie_n: Vector3<f64>) -> Self {
+        Self {
+            c_lin: *c_b_n,
+            anchor: None,
+            elapsed: 0.0,
+            w_ie_n,
+        }
+    }
+
+    /// Before the nominal integrates an interval of `dt` s from attitude `c_b_n`: the
+    /// first call after a covariance step records `Ĉ⁺`.
+    #[inline]
+    pub(crate) fn before_sample(&mut self, c_b_n: impl FnOnce() -> Matrix3<f64>, dt: f64) {
+        if self.anchor.is_none() {
+            self.anchor = Some(c_b_n());
+        }
+        self.elapsed += dt;
+    }
+
+    /// At a covariance step with the nominal at `c_end`: the new linearisation point.
+    pub(crate) fn point(&mut self, c_end: &Matrix3<f64>) -> Matrix3<f64> {
+        if let Some(anchor) = self.anchor.take() {
+            let z = taraz_sins::so3_exp(&(self.w_ie_n * self.elapsed));
+            let c = z.transpose() * self.c_lin * anchor.transpose() * z * c_end;
+            self.c_lin = nearest_rotation(&c).unwrap_or(c);
+        }
+        self.elapsed = 0.0;
+        self.c_lin
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    /// Without corrections the point is the nominal; a correction applied to the nominal
+    /// (left factor, as the injection) is not followed, while the body motion and the
+    /// Earth rotation are.
+    #[test]
+    fn follows_the_motion_not_the_corrections() {
+        let w = Vector3::new(5e-5, 0.0, -5e-5);
+        let c0 = taraz_sins::so3_exp(&Vector3::new(0.01, -0.02, 1.0));
+        let mut m = MotionLinearization::new(&c0, w);
+        let body = taraz_sins::so3_exp(&Vector3::new(0.03, 0.01, -0.02));
+        let step = |c: &Matrix3<f64>, dt: f64| taraz_sins::so3_exp(&(-w * dt)) * c * body;
+        // interval 1: no correction
+        m.before_sample(|| c0, 1.0);
+        let c1 = step(&c0, 1.0);
+        assert!((m.point(&c1) - c1).amax() < 1e-14);
+        // a heading correction of 0.5 rad is injected, then interval 2
+        let corr = taraz_sins::so3_exp(&Vector3::new(0.0, 0.0, 0.5));
+        let c1p = corr * c1;
+        m.before_sample(|| c1p, 0.5);
+        m.before_sample(|| unreachable!(), 0.5);
+        let c2 = step(&c1p, 1.0);
+        let expect = step(&c1, 1.0);
+        assert!((m.point(&c2) - expect).amax() < 1e-14);
+    }
+}

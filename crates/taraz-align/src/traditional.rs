@@ -34,6 +34,7 @@ use crate::coarse::{bias_attitude_jacobian, vertical_accel_second_order_var};
 use crate::config::{AlignConfig, Mode};
 use crate::driver::{block3, cap_sigma, measure, FineAligner, FineModel, FineState, Monitor};
 use crate::error::AlignError;
+use crate::inertial::MotionLinearization;
 use crate::report::HEADING_SIGMA_LIMIT;
 
 /// 15-state model plus 3 constant reference-error states.
@@ -60,6 +61,8 @@ pub struct TraditionalModel {
     gyro_prior: f64,
     /// Unknown mode: [`vertical_accel_second_order_var`], m²/s⁴ (0 with a reference).
     vertical_accel_var: f64,
+    /// Moving base: the first-estimate linearisation point along the motion.
+    motion: Option<MotionLinearization>,
 }
 
 /// Samples per nominal step of the moving-base variant ([`TraditionalAligner::moving_base`]):
@@ -117,8 +120,12 @@ impl TraditionalAligner {
         m.mechanisation =
             SummedStrapdown::compensated(Strapdown::new(cfg.earth), c.nominal_interval);
         m.moving = true;
+        m.motion = Some(MotionLinearization::new(
+            &start.c_b_n,
+            cfg.earth.omega_ie_n(cfg.position.lat),
+        ));
         m.method = Method::Inertial;
-        m.process.inner.method = taraz_filter::Discretization::SecondOrder;
+        m.process.inner.method = taraz_filter::Discretization::SecondOrderPsd;
         Ok(a)
     }
 
@@ -218,6 +225,7 @@ impl TraditionalAligner {
             } else {
                 0.0
             },
+            motion: None,
         };
         let nominal =
             AugmentedNominal::new(SinsNominal::new(NavState::at_rest(cfg.position, attitude)));
@@ -237,14 +245,15 @@ impl FineModel<18, 0> for TraditionalModel {
         &self.process
     }
 
-    /// Moving base: `F` at the current nominal attitude, with the specific force of a body
-    /// that only rotates, f^b = Ĉᵀ (−g^n) (the noisy measured mean would leak heading
-    /// variance into δV, as at rest).
+    /// Moving base: `F` at the start attitude carried along the motion
+    /// ([`MotionLinearization`]: the sway, not the filter's corrections), with the specific
+    /// force of a body that only rotates, f^b = Cᵀ (−g^n) (the noisy measured mean would
+    /// leak heading variance into δV, as at rest).
     fn relinearize(&mut self, nominal: &TraditionalNominal) -> bool {
-        if !self.moving {
+        let Some(motion) = self.motion.as_mut() else {
             return false;
-        }
-        let c = nominal.inner.nav.attitude.c_b_n();
+        };
+        let c = motion.point(&nominal.inner.nav.attitude.c_b_n());
         let p = &mut self.process.inner.point;
         p.c_b_n = c;
         p.f_b = -(c.transpose() * self.g_n);
@@ -262,6 +271,9 @@ impl FineModel<18, 0> for TraditionalModel {
             return Ok(());
         }
         let nav = &mut nominal.inner;
+        if let Some(motion) = self.motion.as_mut() {
+            motion.before_sample(|| nav.nav.attitude.c_b_n(), dt);
+        }
         let inc = nav.compensate(&Increments::from_rates(accel, gyro, dt));
         if let Some(next) = self.mechanisation.push(&nav.nav, &inc).map_err(mech_err)? {
             nav.nav = next;

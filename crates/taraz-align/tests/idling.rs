@@ -120,3 +120,60 @@ fn check(name: &str, r: &taraz_align::AlignResult, truth: &Attitude, floor: f64,
     let (nees, _) = r.attitude.nees(truth, 1.0).unwrap();
     assert!(nees < 21.1, "{name}: attitude NEES {nees}");
 }
+
+/// The idling log with the noise the data show (`taraz align` without `--arw/--vrw`: the
+/// Allan reading takes the vibration for white noise, ARW 3.96 °/√h, VRW 0.0358 m/s/√h,
+/// and the grade estimate gives consumer-MEMS priors 2000 µg, 10 °/h). The moving-base EKF
+/// propagates its covariance once per update (100 samples, 0.5 s here); with the
+/// second-order series `Q_d = Q dt + (F Q + Q Fᵀ) dt²/2` the tilt–velocity block
+/// `[[N² dt, g N² dt²/2], [g N² dt²/2, V² dt]]` is indefinite once V < g N dt / 2
+/// (0.0358 m/s/√h = 6.0e-4 m/s/√s against 2.8e-3 here): the covariance lost positive
+/// definiteness and the update stopped with "innovation covariance is not positive
+/// definite" (now `Discretization::SecondOrderPsd`). Past that, `F` linearised at the
+/// corrected nominal turned with the heading corrections (heading σ capped at 1 rad) and
+/// took the level σ to 0.077° — below the accelerometer-bias floor 2000 µg/g = 0.115° —
+/// with the roll 0.36° (4.7σ) off (now the first-estimate point along the motion). It
+/// must align, the level σ not below the floor and every σ covering its error.
+#[test]
+fn idling_vehicle_with_the_noise_the_data_show() {
+    let (s, mut cfg) = idling(41);
+    let log = s.run().unwrap();
+    let (truth, _, _) = s.truth(log.samples.last().unwrap().t);
+    cfg.noise = white_noise(3.96 * DEG_PER_SQRT_H, 0.0358 * MPS_PER_SQRT_H).unwrap();
+    cfg.priors = Priors {
+        accel_bias: 2000.0 * MICRO_G,
+        gyro_bias: 10.0 * DEG_PER_H,
+        velocity: 0.01,
+    };
+    let r = align(log.samples.iter(), &cfg, Method::Inertial).unwrap();
+    let e = r.attitude.error_against(&truth);
+    let sig = r.attitude.sigma();
+    eprintln!(
+        "data noise: error {:.4}° {:.4}° {:.4}°, σ {:.4}° {:.4}° {:.4}°, NIS {:.2}",
+        e[0] / DEG,
+        e[1] / DEG,
+        e[2] / DEG,
+        sig[0] / DEG,
+        sig[1] / DEG,
+        sig[2] / DEG,
+        r.diagnostics.nis_mean
+    );
+    // one position: a horizontal accelerometer bias is a tilt, so the level σ cannot fall
+    // below b_a/g (0.5 % for the rounding of the prior's mapping)
+    let g = cfg.earth.gravity(cfg.position.lat, cfg.position.height);
+    let floor = cfg.priors.accel_bias / g;
+    assert!(
+        sig[0] > 0.995 * floor && sig[1] > 0.995 * floor,
+        "level σ {sig:?} below {floor:e}"
+    );
+    for i in 0..3 {
+        assert!(
+            e[i].abs() < 3.5 * sig[i],
+            "axis {i}: {} vs σ {}",
+            e[i],
+            sig[i]
+        );
+    }
+    let (nees, _) = r.attitude.nees(&truth, std::f64::consts::PI).unwrap();
+    assert!(nees < 21.1, "attitude NEES {nees}");
+}

@@ -17,8 +17,17 @@ pub enum Discretization {
     /// First-order series: `Φ = I + F dt`, `Q_d = Q_c dt`; errors `O(dt²)`.
     FirstOrder,
     /// Second-order series: `Φ = I + F dt + F² dt²/2`,
-    /// `Q_d = Q_c dt + (F Q_c + Q_c Fᵀ) dt²/2`; errors `O(dt³)`.
+    /// `Q_d = Q_c dt + (F Q_c + Q_c Fᵀ) dt²/2`; errors `O(dt³)`. This `Q_d` is indefinite
+    /// once `‖F‖ dt` couples a strongly driven state into a weakly driven one (see
+    /// [`Discretization::SecondOrderPsd`]).
     SecondOrder,
+    /// `Φ` as [`Discretization::SecondOrder`], `Q_d = ∫₀^dt (I + F s) Q_c (I + F s)ᵀ ds
+    /// = Q_c dt + (F Q_c + Q_c Fᵀ) dt²/2 + F Q_c Fᵀ dt³/3`: the second-order series plus the
+    /// `F Q_c Fᵀ` part of the third-order term, positive semi-definite by construction;
+    /// errors `O(dt³)`. For two states `ẋ₂ = a x₁`, noise densities `q₁, q₂`, the
+    /// second-order `Q_d` has determinant `q₁ q₂ dt² − a² q₁² dt⁴/4 < 0` once
+    /// `q₂ < a² q₁ dt²/4`; this one adds `a² q₁² dt⁴/3`.
+    SecondOrderPsd,
 }
 
 /// A discrete linear(ised) transition `x_{k+1} = Φ x_k + w_k`, `Cov(w_k) = Q_d`, in the
@@ -103,6 +112,27 @@ pub fn series<T: RealField + Copy, const N: usize, const W: usize>(
     }
 }
 
+/// [`Discretization::SecondOrderPsd`]: `Φ = I + F dt + F² dt²/2`,
+/// `Q_d = Q_c dt + (F Q_c + Q_c Fᵀ) dt²/2 + F Q_c Fᵀ dt³/3` (`Q_c = G Q Gᵀ`), symmetrised.
+pub fn series_psd<T: RealField + Copy, const N: usize, const W: usize>(
+    f: &SMatrix<T, N, N>,
+    g: &SMatrix<T, N, W>,
+    q: &SMatrix<T, W, W>,
+    dt: T,
+) -> Result<DiscreteModel<N, T>> {
+    let qc = check_inputs(f, g, q, dt)?;
+    let i = SMatrix::<T, N, N>::identity();
+    let fq = f * qc;
+    let half_dt2 = from_f64::<T>(0.5) * dt * dt;
+    let qd = qc * dt
+        + (fq + fq.transpose()) * half_dt2
+        + fq * f.transpose() * (dt * dt * dt / from_f64::<T>(3.0));
+    Ok(DiscreteModel {
+        phi: i + f * dt + f * f * half_dt2,
+        qd: symmetrize(&qd),
+    })
+}
+
 /// Taylor-series discretisation of arbitrary order for a process noise already mapped to
 /// the state, `q_c = G Q Gᵀ` (N×N, state units² per Hz), over `dt` seconds:
 /// `Φ = Σ_{k=0}^{order} (F dt)ᵏ/k!` (Horner form) and
@@ -160,5 +190,6 @@ pub fn discretize<T: RealField + Copy, const N: usize, const W: usize>(
         Discretization::VanLoan => van_loan(f, g, q, dt),
         Discretization::FirstOrder => series(f, g, q, dt, 1),
         Discretization::SecondOrder => series(f, g, q, dt, 2),
+        Discretization::SecondOrderPsd => series_psd(f, g, q, dt),
     }
 }

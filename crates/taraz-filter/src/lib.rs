@@ -60,7 +60,9 @@ mod update;
 pub use augment::{Augmented, AugmentedNominal};
 pub use chi2::{chi2_cdf, chi2_quantile, ln_gamma, regularized_gamma};
 pub use consistency::{nees, nees_band, nis};
-pub use discretize::{discretize, series, series_taylor, van_loan, DiscreteModel, Discretization};
+pub use discretize::{
+    discretize, series, series_psd, series_taylor, van_loan, DiscreteModel, Discretization,
+};
 pub use error::{FilterError, Result};
 pub use filters::{Ekf, ErrorMeasurement, ErrorState, Inject, Kf};
 pub use gaussian::{symmetrize, Gaussian};

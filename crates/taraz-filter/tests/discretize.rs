@@ -157,3 +157,38 @@ fn series_taylor_matches_van_loan() {
     assert!(taraz_filter::series_taylor(&f2, &q2, d, 0).is_err());
     assert!(taraz_filter::series_taylor(&f2, &q2, -1.0, 2).is_err());
 }
+
+/// `SecondOrderPsd` (`series_psd`): on the double integrator (F² = 0) `∫(I + Fs) Q (I + Fs)ᵀ`
+/// is the exact `Q_d` ([[1010, 150], [150, 30]] at dt = 10 s, see above), where the
+/// second-order series is indefinite (determinant q₁q₂dt² − q₂²dt⁴/4 = 300 − 22 500 < 0);
+/// on a generic F its error against Van Loan is third order like `SecondOrder`'s (halving
+/// dt: ÷ 8 ± 15 %).
+#[test]
+fn second_order_psd_is_psd_and_second_order() {
+    let f = Matrix2::new(0.0, 1.0, 0.0, 0.0);
+    let g = Matrix2::identity();
+    let q = Matrix2::from_diagonal(&Vector2::new(1.0, 3.0));
+    let d = taraz_filter::series_psd(&f, &g, &q, 10.0).unwrap();
+    assert_relative_eq!(
+        d.qd,
+        Matrix2::new(1010.0, 150.0, 150.0, 30.0),
+        max_relative = 1e-14
+    );
+    assert_relative_eq!(d.phi, Matrix2::new(1.0, 10.0, 0.0, 1.0));
+    let s2 = series(&f, &g, &q, 10.0, 2).unwrap();
+    assert!(s2.qd.determinant() < 0.0, "{}", s2.qd);
+    assert_eq!(
+        discretize(&f, &g, &q, 10.0, Discretization::SecondOrderPsd).unwrap(),
+        d
+    );
+    let f = Matrix2::new(-0.4, 1.0, -0.8, -0.1);
+    let g = Matrix2::new(1.0, 0.0, 0.3, 1.0);
+    let q = Matrix2::new(2.0, 0.5, 0.5, 1.0);
+    let err = |dt: f64| {
+        let exact = van_loan(&f, &g, &q, dt).unwrap();
+        let approx = taraz_filter::series_psd(&f, &g, &q, dt).unwrap();
+        (exact.qd - approx.qd).norm()
+    };
+    let ratio = err(0.02) / err(0.01);
+    assert!((ratio / 8.0 - 1.0).abs() < 0.15, "ratio {ratio}");
+}
