@@ -420,23 +420,28 @@ impl Aligner for InertialAligner {
 }
 
 /// The first-estimate linearisation point of the moving-base EKF
-/// ([`crate::TraditionalAligner::moving_base`]): the start attitude carried along the
-/// body's motion by the gyros, without the filter's corrections.
+/// ([`crate::TraditionalAligner::moving_base`]): the start attitude carried along by the
+/// *measured* gyro increments and the nav frame's Earth rotation,
+/// `C_lin ← exp(−[ω_ie^n Δt ×]) C_lin exp([(α + β) ×])` once per covariance step (`α` the
+/// summed increments of the step, `β` their recursive coning, as
+/// `taraz_sins::ConingSculling`), independent of every filter estimate.
 ///
-/// Between two covariance steps the nominal attitude moves as
-/// `Ĉ_end = exp(−[ζ×]) Ĉ⁺ B` (`Ĉ⁺` just after the last injection, `B` the product of the
-/// body increments' rotations, `ζ = ω_ie^n Δt` the nav frame's Earth rotation; the
-/// transport rate is zero at rest), so `B = Ĉ⁺ᵀ exp([ζ×]) Ĉ_end` and the point moves as
-/// `C_lin ← exp(−[ζ×]) C_lin B`. Linearising at `Ĉ` instead (every correction moving the
-/// point) makes the body-frame bias mapping `C_b^n` in `F` turn with the heading
-/// corrections — the fake rotation the static aligner avoids with a constant `F`
-/// (docs/aligners.md): with a heading known to ±1 rad (consumer-grade priors on the
-/// idling log) it took the level σ below the accelerometer-bias floor and the level error
-/// to 4.7σ. With small corrections the two points agree to first order.
+/// Linearising at the corrected nominal `Ĉ` instead makes the body-frame bias mapping
+/// `C_b^n` in `F` turn with the filter's corrections — heading corrections, and the
+/// nominal's drift at the error of the gyro-bias estimate — the fake rotation the static
+/// aligner avoids with a constant `F` (docs/aligners.md). With the heading known to ±1 rad
+/// (consumer-grade priors on the idling log) it took the level σ below the
+/// accelerometer-bias floor and the level error to 4.7σ; carrying the point by the
+/// *compensated* increments still let it turn at the bias-estimate error (up to the 10 °/h
+/// prior). The measured increments carry the true motion plus the true bias, `b t` (a
+/// navigation-grade 0.01 °/h: 3e-5° over 300 s). The coning sum of a 1-s step under the
+/// moored ship's sway drops `O(|α|³) ≈ 5e-5` rad — immaterial for a linearisation point.
 #[derive(Debug, Clone, Copy, PartialEq)]
 pub(crate) struct MotionLinearization {
-    c_lin: Matrix3<f64>,
-    anchor: Option<Matrix3<f64>>,
+    q_lin: UnitQuaternion<f64>,
+    alpha: Vector3<f64>,
+    beta: Vector3<f64>,
+    last: Vector3<f64>,
     elapsed: f64,
     w_ie_n: Vector3<f64>,
 }
@@ -444,33 +449,36 @@ pub(crate) struct MotionLinearization {
 impl MotionLinearization {
     /// Starts at `c_b_n` (the nominal's start attitude), Earth rate `w_ie_n` (rad/s, NED).
     pub(crate) fn new(c_b_n: &Matrix3<f64>, w_ie_n: Vector3<f64>) -> Self {
+        let r = nalgebra::Rotation3::from_matrix(c_b_n);
         Self {
-            c_lin: *c_b_n,
-            anchor: None,
+            q_lin: UnitQuaternion::from_rotation_matrix(&r),
+            alpha: Vector3::zeros(),
+            beta: Vector3::zeros(),
+            last: Vector3::zeros(),
             elapsed: 0.0,
             w_ie_n,
         }
     }
 
-    /// Before the nominal integrates an interval of `dt` s from attitude `c_b_n`: the
-    /// first call after a covariance step records `Ĉ⁺`.
+    /// One measured gyro increment `dtheta` (rad) over `dt` (s).
     #[inline]
-    pub(crate) fn before_sample(&mut self, c_b_n: impl FnOnce() -> Matrix3<f64>, dt: f64) {
-        if self.anchor.is_none() {
-            self.anchor = Some(c_b_n());
-        }
+    pub(crate) fn add(&mut self, dtheta: &Vector3<f64>, dt: f64) {
+        self.beta += 0.5 * (self.alpha + self.last / 6.0).cross(dtheta);
+        self.alpha += dtheta;
+        self.last = *dtheta;
         self.elapsed += dt;
     }
 
-    /// At a covariance step with the nominal at `c_end`: the new linearisation point.
-    pub(crate) fn point(&mut self, c_end: &Matrix3<f64>) -> Matrix3<f64> {
-        if let Some(anchor) = self.anchor.take() {
-            let z = taraz_sins::so3_exp(&(self.w_ie_n * self.elapsed));
-            let c = z.transpose() * self.c_lin * anchor.transpose() * z * c_end;
-            self.c_lin = nearest_rotation(&c).unwrap_or(c);
-        }
+    /// At a covariance step: the linearisation point C_b^n now.
+    pub(crate) fn point(&mut self) -> Matrix3<f64> {
+        let nav = UnitQuaternion::from_scaled_axis(-self.w_ie_n * self.elapsed);
+        let body = UnitQuaternion::from_scaled_axis(self.alpha + self.beta);
+        self.q_lin = nav * self.q_lin * body;
+        self.q_lin.renormalize();
+        self.alpha = Vector3::zeros();
+        self.beta = Vector3::zeros();
         self.elapsed = 0.0;
-        self.c_lin
+        self.q_lin.to_rotation_matrix().into_inner()
     }
 }
 
@@ -478,27 +486,28 @@ impl MotionLinearization {
 mod tests {
     use super::*;
 
-    /// Without corrections the point is the nominal; a correction applied to the nominal
-    /// (left factor, as the injection) is not followed, while the body motion and the
-    /// Earth rotation are.
+    /// At rest the measured increments are `Cᵀ ω_ie^n dt` and the point stays put (an hour
+    /// at 100 Hz, steps of 1 s: rounding only); a constant body rate about one axis is
+    /// followed: `exp(−ζ) C₀ exp(ω T)`.
     #[test]
-    fn follows_the_motion_not_the_corrections() {
+    fn follows_the_measured_motion() {
         let w = Vector3::new(5e-5, 0.0, -5e-5);
         let c0 = taraz_sins::so3_exp(&Vector3::new(0.01, -0.02, 1.0));
         let mut m = MotionLinearization::new(&c0, w);
-        let body = taraz_sins::so3_exp(&Vector3::new(0.03, 0.01, -0.02));
-        let step = |c: &Matrix3<f64>, dt: f64| taraz_sins::so3_exp(&(-w * dt)) * c * body;
-        // interval 1: no correction
-        m.before_sample(|| c0, 1.0);
-        let c1 = step(&c0, 1.0);
-        assert!((m.point(&c1) - c1).amax() < 1e-14);
-        // a heading correction of 0.5 rad is injected, then interval 2
-        let corr = taraz_sins::so3_exp(&Vector3::new(0.0, 0.0, 0.5));
-        let c1p = corr * c1;
-        m.before_sample(|| c1p, 0.5);
-        m.before_sample(|| unreachable!(), 0.5);
-        let c2 = step(&c1p, 1.0);
-        let expect = step(&c1, 1.0);
-        assert!((m.point(&c2) - expect).amax() < 1e-14);
+        let inc = c0.transpose() * w * 0.01;
+        for _ in 0..3600 {
+            for _ in 0..100 {
+                m.add(&inc, 0.01);
+            }
+            m.point();
+        }
+        assert!((m.point() - c0).amax() < 1e-12);
+        let mut m = MotionLinearization::new(&c0, w);
+        let rate = Vector3::new(0.02, -0.01, 0.03);
+        for _ in 0..100 {
+            m.add(&(rate * 0.01), 0.01);
+        }
+        let expect = taraz_sins::so3_exp(&(-w)) * c0 * taraz_sins::so3_exp(&rate);
+        assert!((m.point() - expect).amax() < 1e-15);
     }
 }

@@ -245,15 +245,15 @@ impl FineModel<18, 0> for TraditionalModel {
         &self.process
     }
 
-    /// Moving base: `F` at the start attitude carried along the motion
+    /// Moving base: `F` at the start attitude carried along by the measured gyros
     /// ([`MotionLinearization`]: the sway, not the filter's corrections), with the specific
     /// force of a body that only rotates, f^b = Cᵀ (−g^n) (the noisy measured mean would
     /// leak heading variance into δV, as at rest).
-    fn relinearize(&mut self, nominal: &TraditionalNominal) -> bool {
+    fn relinearize(&mut self, _nominal: &TraditionalNominal) -> bool {
         let Some(motion) = self.motion.as_mut() else {
             return false;
         };
-        let c = motion.point(&nominal.inner.nav.attitude.c_b_n());
+        let c = motion.point();
         let p = &mut self.process.inner.point;
         p.c_b_n = c;
         p.f_b = -(c.transpose() * self.g_n);
@@ -272,7 +272,7 @@ impl FineModel<18, 0> for TraditionalModel {
         }
         let nav = &mut nominal.inner;
         if let Some(motion) = self.motion.as_mut() {
-            motion.before_sample(|| nav.nav.attitude.c_b_n(), dt);
+            motion.add(&(gyro * dt), dt);
         }
         let inc = nav.compensate(&Increments::from_rates(accel, gyro, dt));
         if let Some(next) = self.mechanisation.push(&nav.nav, &inc).map_err(mech_err)? {

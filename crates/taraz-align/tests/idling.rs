@@ -177,3 +177,48 @@ fn idling_vehicle_with_the_noise_the_data_show() {
     let (nees, _) = r.attitude.nees(&truth, std::f64::consts::PI).unwrap();
     assert!(nees < 21.1, "attitude NEES {nees}");
 }
+
+/// The idling log with the datasheet noise (`--arw 0.001 --vrw 0.0025`) and the priors the
+/// grade estimate gives on this log (consumer MEMS: 2000 µg, 10 °/h; the heading then is
+/// unobservable, its σ capped at 1 rad in the filter). With `F` linearised at the
+/// corrected nominal the level σ collapsed to 1e-6 rad (the CLI printed roll 1.2302° ±
+/// 0.0003° on examples/scenarios/idling-vehicle.toml, whose true roll at the last sample is
+/// 1.1891°); the level σ must stay at the accelerometer-bias floor and cover the error.
+#[test]
+fn idling_vehicle_with_grade_priors() {
+    let (s, mut cfg) = idling(41);
+    let log = s.run().unwrap();
+    let (truth, _, _) = s.truth(log.samples.last().unwrap().t);
+    cfg.priors = Priors {
+        accel_bias: 2000.0 * MICRO_G,
+        gyro_bias: 10.0 * DEG_PER_H,
+        velocity: 0.01,
+    };
+    let r = align(log.samples.iter(), &cfg, Method::Inertial).unwrap();
+    let e = r.attitude.error_against(&truth);
+    let sig = r.attitude.sigma();
+    eprintln!(
+        "grade priors: error {:.4}° {:.4}° {:.4}°, σ {:.4}° {:.4}° {:.4}°, NIS {:.2}",
+        e[0] / DEG,
+        e[1] / DEG,
+        e[2] / DEG,
+        sig[0] / DEG,
+        sig[1] / DEG,
+        sig[2] / DEG,
+        r.diagnostics.nis_mean
+    );
+    let g = cfg.earth.gravity(cfg.position.lat, cfg.position.height);
+    let floor = cfg.priors.accel_bias / g;
+    assert!(
+        sig[0] > 0.995 * floor && sig[1] > 0.995 * floor,
+        "level σ {sig:?} below {floor:e}"
+    );
+    for i in 0..3 {
+        assert!(
+            e[i].abs() < 3.5 * sig[i],
+            "axis {i}: {} vs σ {}",
+            e[i],
+            sig[i]
+        );
+    }
+}
