@@ -66,9 +66,12 @@ pub struct TraditionalModel {
 }
 
 /// Samples per nominal step of the moving-base variant ([`TraditionalAligner::moving_base`]):
-/// the two-sample coning/sculling update (`taraz_sins::ConingSculling`), the nonlinear
-/// strapdown step at half the sample rate.
-pub const MOVING_BASE_SUBSAMPLES: usize = 2;
+/// the multi-sample coning/sculling update (`taraz_sins::ConingSculling`), the nonlinear
+/// strapdown step at a quarter of the sample rate. Four, not two: the coning drift is the
+/// same for 1, 2 and 4 samples per block (`taraz-sins/tests/multi_sample.rs`), the
+/// moving-base Monte Carlo is unchanged to 3 digits, and the cost per sample is 1.63× the
+/// traditional aligner's in instructions against 2.00× with two (docs/performance.md).
+pub const MOVING_BASE_SUBSAMPLES: usize = 4;
 
 /// Factor on the start's white-noise σ in the traditional aligner's prior (see
 /// [`TraditionalAligner::from_start`]).
@@ -101,19 +104,19 @@ pub(crate) fn rest_point(cfg: &AlignConfig, c_b_n: &Matrix3<f64>) -> OperatingPo
 impl TraditionalAligner {
     /// The moving-base variant (sway, vibration): the same 15 (+3)-state model, but the
     /// nominal state is integrated in blocks of [`MOVING_BASE_SUBSAMPLES`] samples with
-    /// the sub-samples' coning and sculling (`SummedStrapdown::compensated`; one sample
-    /// per block when the update interval is odd), the covariance is propagated once per
+    /// the sub-samples' coning and sculling (`SummedStrapdown::compensated`; 2 or 1 when
+    /// the update interval is not a multiple), the covariance is propagated once per
     /// update with `F` re-evaluated at the current nominal attitude (the attitude really
     /// turns, so the first-estimate rule of the static aligner does not apply) and
     /// discretised by the second-order series. Start from the inertial-frame coarse
     /// solution at the first sample.
     pub fn moving_base(cfg: &AlignConfig, start: &Start) -> Result<Self, AlignError> {
         let mut c = cfg.clone();
-        c.nominal_interval = if cfg.update_interval % MOVING_BASE_SUBSAMPLES == 0 {
-            MOVING_BASE_SUBSAMPLES
-        } else {
-            1
-        };
+        // the largest of 4, 2, 1 that divides the update interval
+        c.nominal_interval = [MOVING_BASE_SUBSAMPLES, 2, 1]
+            .into_iter()
+            .find(|n| cfg.update_interval % n == 0)
+            .unwrap_or(1);
         c.cov_interval = cfg.update_interval;
         let mut a = Self::from_start(&c, start)?;
         let m = a.model_mut();

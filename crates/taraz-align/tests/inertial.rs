@@ -137,11 +137,11 @@ fn moored_ship_fine_alignment() {
     );
 }
 
-/// The moving-base EKF integrates in two-sample blocks (`MOVING_BASE_SUBSAMPLES`): a log
+/// The moving-base EKF integrates in blocks of `MOVING_BASE_SUBSAMPLES` (4) samples: a log
 /// with an odd number of increments ends inside a block, and the attitude reported is
 /// still the one at the last sample (the open block flushed at read-out). Dropping the
-/// flush leaves it one sample (10 ms) behind: ≈ 2.1 °/s × 0.01 s ≈ 3.7e-4 rad of pitch on
-/// this sway, 8× the level floor below.
+/// flush leaves it one to three samples (10-30 ms) behind: ≈ 2.1 °/s × 0.01 s ≈ 3.7e-4 rad
+/// of pitch or more on this sway, ≥ 8× the level floor below.
 #[test]
 fn moored_ship_fine_alignment_odd_sample_count() {
     let (s, cfg) = moored_ship(120.0, 14);
