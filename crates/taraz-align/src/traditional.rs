@@ -249,9 +249,9 @@ impl FineModel<18, 0> for TraditionalModel {
     }
 
     /// Moving base: `F` at the start attitude carried along by the measured gyros
-    /// ([`MotionLinearization`]: the sway, not the filter's corrections), with the specific
-    /// force of a body that only rotates, f^b = Cᵀ (−g^n) (the noisy measured mean would
-    /// leak heading variance into δV, as at rest).
+    /// (`inertial::MotionLinearization`: the sway, not the filter's corrections), with the
+    /// specific force of a body that only rotates, f^b = Cᵀ (−g^n) (the noisy measured mean
+    /// would leak heading variance into δV, as at rest).
     fn relinearize(&mut self, _nominal: &TraditionalNominal) -> bool {
         let Some(motion) = self.motion.as_mut() else {
             return false;
