@@ -2,7 +2,8 @@
 //!
 //! `cargo bench --bench align` — the input is a pre-generated 600 s, 100 Hz tactical log
 //! (`Vec<ImuSample>` from `Scenario::stream`) held in memory, so only the aligner is
-//! timed; `sim_stream` times the simulator alone.
+//! timed; `sim_stream` times the simulator alone. Instruction counts of the same loop:
+//! `examples/align_cost.rs` (callgrind; repeatable where wall clock is not).
 use criterion::{criterion_group, criterion_main, Criterion, Throughput};
 use taraz_align::Method;
 use taraz_imu::ImuSample;

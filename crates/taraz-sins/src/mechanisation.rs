@@ -572,7 +572,7 @@ impl IncrementBlocks {
 /// 0.05 °/√h (1.45e-5 rad/√s), `T = 0.1 s`: 2e-11 rad per block, zero mean, a random walk
 /// of ≈ 4e-9 rad after an hour (36 000 blocks) — 10⁵ times below the ARW's own
 /// `N_θ √t ≈ 8.7e-4 rad`. Use it only while the vehicle is static (under real motion the
-/// dropped coning is `O(|ω|² T²)`).
+/// dropped coning is `O(|ω|² T²)`); a moving body takes [`SummedStrapdown::compensated`].
 #[derive(Debug, Clone, Copy, PartialEq)]
 pub struct SummedStrapdown {
     /// The integrator the summed blocks go through.
