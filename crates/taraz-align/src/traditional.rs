@@ -34,6 +34,7 @@ use crate::coarse::{bias_attitude_jacobian, vertical_accel_second_order_var};
 use crate::config::{AlignConfig, Mode};
 use crate::driver::{block3, cap_sigma, measure, FineAligner, FineModel, FineState, Monitor};
 use crate::error::AlignError;
+use crate::inertial::MotionLinearization;
 use crate::report::HEADING_SIGMA_LIMIT;
 
 /// 15-state model plus 3 constant reference-error states.
@@ -60,7 +61,17 @@ pub struct TraditionalModel {
     gyro_prior: f64,
     /// Unknown mode: [`vertical_accel_second_order_var`], m²/s⁴ (0 with a reference).
     vertical_accel_var: f64,
+    /// Moving base: the first-estimate linearisation point along the motion.
+    motion: Option<MotionLinearization>,
 }
+
+/// Samples per nominal step of the moving-base variant ([`TraditionalAligner::moving_base`]):
+/// the multi-sample coning/sculling update (`taraz_sins::ConingSculling`), the nonlinear
+/// strapdown step at a quarter of the sample rate. Four, not two: the coning drift is the
+/// same for 1, 2 and 4 samples per block (`taraz-sins/tests/multi_sample.rs`), the
+/// moving-base Monte Carlo is unchanged to 3 digits, and the cost per sample is 1.63× the
+/// traditional aligner's in instructions against 2.00× with two (docs/performance.md).
+pub const MOVING_BASE_SUBSAMPLES: usize = 4;
 
 /// Factor on the start's white-noise σ in the traditional aligner's prior (see
 /// [`TraditionalAligner::from_start`]).
@@ -92,20 +103,32 @@ pub(crate) fn rest_point(cfg: &AlignConfig, c_b_n: &Matrix3<f64>) -> OperatingPo
 
 impl TraditionalAligner {
     /// The moving-base variant (sway, vibration): the same 15 (+3)-state model, but the
-    /// nominal state is integrated at every sample (coning and sculling across samples,
-    /// no summing), the covariance is propagated once per update with `F` re-evaluated
-    /// at the current nominal attitude (the attitude really turns, so the first-estimate
-    /// rule of the static aligner does not apply) and discretised by the second-order
-    /// series. Start from the inertial-frame coarse solution at the first sample.
+    /// nominal state is integrated in blocks of [`MOVING_BASE_SUBSAMPLES`] samples with
+    /// the sub-samples' coning and sculling (`SummedStrapdown::compensated`; 2 or 1 when
+    /// the update interval is not a multiple), the covariance is propagated once per
+    /// update with `F` re-evaluated at the current nominal attitude (the attitude really
+    /// turns, so the first-estimate rule of the static aligner does not apply) and
+    /// discretised by the second-order series. Start from the inertial-frame coarse
+    /// solution at the first sample.
     pub fn moving_base(cfg: &AlignConfig, start: &Start) -> Result<Self, AlignError> {
         let mut c = cfg.clone();
-        c.nominal_interval = 1;
+        // the largest of 4, 2, 1 that divides the update interval
+        c.nominal_interval = [MOVING_BASE_SUBSAMPLES, 2, 1]
+            .into_iter()
+            .find(|n| cfg.update_interval % n == 0)
+            .unwrap_or(1);
         c.cov_interval = cfg.update_interval;
         let mut a = Self::from_start(&c, start)?;
         let m = a.model_mut();
+        m.mechanisation =
+            SummedStrapdown::compensated(Strapdown::new(cfg.earth), c.nominal_interval);
         m.moving = true;
+        m.motion = Some(MotionLinearization::new(
+            &start.c_b_n,
+            cfg.earth.omega_ie_n(cfg.position.lat),
+        ));
         m.method = Method::Inertial;
-        m.process.inner.method = taraz_filter::Discretization::SecondOrder;
+        m.process.inner.method = taraz_filter::Discretization::SecondOrderPsd;
         Ok(a)
     }
 
@@ -205,6 +228,7 @@ impl TraditionalAligner {
             } else {
                 0.0
             },
+            motion: None,
         };
         let nominal =
             AugmentedNominal::new(SinsNominal::new(NavState::at_rest(cfg.position, attitude)));
@@ -224,14 +248,15 @@ impl FineModel<18, 0> for TraditionalModel {
         &self.process
     }
 
-    /// Moving base: `F` at the current nominal attitude, with the specific force of a body
-    /// that only rotates, f^b = Ĉᵀ (−g^n) (the noisy measured mean would leak heading
-    /// variance into δV, as at rest).
-    fn relinearize(&mut self, nominal: &TraditionalNominal) -> bool {
-        if !self.moving {
+    /// Moving base: `F` at the start attitude carried along by the measured gyros
+    /// (`inertial::MotionLinearization`: the sway, not the filter's corrections), with the
+    /// specific force of a body that only rotates, f^b = Cᵀ (−g^n) (the noisy measured mean
+    /// would leak heading variance into δV, as at rest).
+    fn relinearize(&mut self, _nominal: &TraditionalNominal) -> bool {
+        let Some(motion) = self.motion.as_mut() else {
             return false;
-        }
-        let c = nominal.inner.nav.attitude.c_b_n();
+        };
+        let c = motion.point();
         let p = &mut self.process.inner.point;
         p.c_b_n = c;
         p.f_b = -(c.transpose() * self.g_n);
@@ -249,6 +274,9 @@ impl FineModel<18, 0> for TraditionalModel {
             return Ok(());
         }
         let nav = &mut nominal.inner;
+        if let Some(motion) = self.motion.as_mut() {
+            motion.add(&(gyro * dt), dt);
+        }
         let inc = nav.compensate(&Increments::from_rates(accel, gyro, dt));
         if let Some(next) = self.mechanisation.push(&nav.nav, &inc).map_err(mech_err)? {
             nav.nav = next;
@@ -319,6 +347,15 @@ impl FineModel<18, 0> for TraditionalModel {
         _bias_cov: &Matrix6<f64>,
     ) -> (Matrix3<f64>, Matrix3<f64>) {
         let mut cov = block3(&state.error.cov(), 6);
+        let mut c_b_n = state.nominal.inner.nav.attitude.c_b_n();
+        if self.moving {
+            // the samples of the open block (fewer than MOVING_BASE_SUBSAMPLES): the
+            // attitude at the last sample, not at the last block's end
+            let mut m = self.mechanisation;
+            if let Ok(Some(s)) = m.flush(&state.nominal.inner.nav) {
+                c_b_n = s.attitude.c_b_n();
+            }
+        }
         if let Some(var) = self.heading_unobservable {
             // the start's heading σ, capped at π (≥ 90° reads "unknown"), uncorrelated
             for j in 0..3 {
@@ -327,7 +364,7 @@ impl FineModel<18, 0> for TraditionalModel {
             }
             cov[(2, 2)] = var.min(std::f64::consts::PI * std::f64::consts::PI);
         }
-        (state.nominal.inner.nav.attitude.c_b_n(), cov)
+        (c_b_n, cov)
     }
 }
 
