@@ -122,6 +122,46 @@ fn cluster_sizes(m_max: usize, ppd: usize) -> Vec<usize> {
     out
 }
 
+/// Independent partial sums in [`second_difference_sumsq`] (one or two SIMD registers).
+const LANES: usize = 8;
+
+/// Σ_{j<terms} (θ_{j+2m} − 2θ_{j+m} + θ_j)², the Allan sum of cluster size `m`
+/// (`2m + terms ≤ θ.len()`).
+///
+/// The terms are summed in [`LANES`] interleaved partial sums, added at the end, so that
+/// the loop vectorises (a single running sum is a serial chain of additions that
+/// the compiler may not reorder); compiled for AVX2 as well as the baseline, chosen at run
+/// time. The result differs from the sequential sum only by rounding (≈ 1e-16 relative
+/// per term, fewer roundings in a row than the sequential sum), docs/imu-data.md.
+#[multiversion::multiversion(targets("x86_64+avx2+fma", "x86_64+avx", "aarch64+neon"))]
+fn second_difference_sumsq(theta: &[f64], m: usize, terms: usize) -> f64 {
+    let a = &theta[..terms];
+    let b = &theta[m..m + terms];
+    let c = &theta[2 * m..2 * m + terms];
+    let mut acc = [0.0f64; LANES];
+    let ((ac, ar), (bc, br), (cc, cr)) = (
+        a.as_chunks::<LANES>(),
+        b.as_chunks::<LANES>(),
+        c.as_chunks::<LANES>(),
+    );
+    for ((p, q), r) in ac.iter().zip(bc).zip(cc) {
+        // differences first, then the squares: this shape vectorises to whole registers
+        let mut d = [0.0f64; LANES];
+        for k in 0..LANES {
+            d[k] = r[k] - 2.0 * q[k] + p[k];
+        }
+        for k in 0..LANES {
+            acc[k] += d[k] * d[k];
+        }
+    }
+    let mut tail = 0.0;
+    for ((&p, &q), &r) in ar.iter().zip(br).zip(cr) {
+        let d = r - 2.0 * q + p;
+        tail += d * d;
+    }
+    acc.iter().sum::<f64>() + tail
+}
+
 /// Overlapping Allan deviation of rate samples `x` (one axis) at interval `dt` (s).
 ///
 /// Errors: fewer than 5 samples (`TooLittleData`), a non-finite sample (`NonFinite`, naming
@@ -166,14 +206,7 @@ pub fn allan_deviation(x: &[f64], dt: f64, opts: &AllanOptions) -> Result<AllanC
     let mut adev = Vec::with_capacity(ms.len());
     for &m in &ms {
         let terms = n + 1 - 2 * m;
-        let a = &theta[..terms];
-        let b = &theta[m..m + terms];
-        let c = &theta[2 * m..2 * m + terms];
-        let mut s = 0.0f64;
-        for ((&p, &q), &r) in a.iter().zip(b).zip(c) {
-            let d = r - 2.0 * q + p;
-            s += d * d;
-        }
+        let s = second_difference_sumsq(&theta, m, terms);
         let mf = m as f64;
         let var = s / (2.0 * mf * mf * terms as f64);
         tau.push(mf * dt);
