@@ -553,12 +553,70 @@ struct Row {
     a: Vector3<f64>,
 }
 
+impl Row {
+    /// A row from the values by role (time in the file's unit, divided by `time_div`).
+    #[inline]
+    fn new(line: usize, vals: [f64; 7], time_div: f64) -> Row {
+        let t = if time_div == 1.0 {
+            vals[0]
+        } else {
+            vals[0] / time_div
+        };
+        Row {
+            line,
+            t,
+            g: Vector3::new(vals[1], vals[2], vals[3]),
+            a: Vector3::new(vals[4], vals[5], vals[6]),
+        }
+    }
+}
+
 /// Outcome of parsing one line.
 enum Parsed {
     /// Blank or comment line.
     Skip,
     /// A data row.
     Row(Row),
+}
+
+/// The common data line — plain numbers (see [`number`]) separated by the delimiter `d`,
+/// unread columns of printable ASCII, nothing else (no blanks, comments, spaces or `\r`
+/// inside) — parsed in one pass: the values by role (time in the file's unit). `None`
+/// sends the line to [`parse_line`], which gives the same values or names the problem, so
+/// errors do not depend on this path.
+#[inline]
+fn parse_line_fast(layout: &Layout, raw: &[u8], d: u8) -> Option<[f64; 7]> {
+    let raw = raw.strip_suffix(b"\r").unwrap_or(raw);
+    if raw.first() == Some(&b'#') {
+        return None;
+    }
+    let mut vals = [0.0f64; 7];
+    let mut i = 0;
+    let last = layout.roles.len().checked_sub(1)?;
+    for (col, &role) in layout.roles.iter().enumerate() {
+        if role == NO_ROLE {
+            while let Some(&c) = raw.get(i) {
+                if c == d {
+                    break;
+                }
+                if !(b' '..=b'~').contains(&c) {
+                    return None;
+                }
+                i += 1;
+            }
+        } else {
+            let (v, k) = number::parse_prefix(&raw[i..])?;
+            vals[role as usize] = v;
+            i += k;
+        }
+        if col < last {
+            if raw.get(i) != Some(&d) {
+                return None;
+            }
+            i += 1;
+        }
+    }
+    (i == raw.len()).then_some(vals)
 }
 
 /// Parses one decimal number with `str::parse` (correctly rounded); `None` when it is not
@@ -695,17 +753,7 @@ fn parse_line<'a>(
             }),
         });
     }
-    let t = if time_div == 1.0 {
-        vals[0]
-    } else {
-        vals[0] / time_div
-    };
-    Ok(Parsed::Row(Row {
-        line,
-        t,
-        g: Vector3::new(vals[1], vals[2], vals[3]),
-        a: Vector3::new(vals[4], vals[5], vals[6]),
-    }))
+    Ok(Parsed::Row(Row::new(line, vals, time_div)))
 }
 
 /// Streaming IMU text reader: an iterator of validated rate-form samples (SI, body axes).
@@ -898,6 +946,16 @@ impl<R: BufRead> ImuReader<R> {
             if let Some(k) = memchr::memchr(b'\n', avail) {
                 if k <= MAX_LINE {
                     let line = self.line + 1;
+                    let fast = self
+                        .layout
+                        .delim
+                        .byte()
+                        .and_then(|d| parse_line_fast(&self.layout, &avail[..k], d));
+                    if let Some(vals) = fast {
+                        self.src.consume(k + 1);
+                        self.line = line;
+                        return Ok(Some(Row::new(line, vals, self.time_div)));
+                    }
                     let parsed = parse_line(&self.layout, &avail[..k], line, self.time_div);
                     self.src.consume(k + 1);
                     self.line = line;
@@ -1236,6 +1294,8 @@ pub fn write_kf_gins<W: Write>(mut w: W, log: &ImuLog) -> Result<(), ImuError> {
     }
     Ok(())
 }
+
+mod number;
 
 #[cfg(test)]
 mod tests;
