@@ -579,7 +579,7 @@ enum Parsed {
     Row(Row),
 }
 
-/// The common data line — plain numbers (see [`number`]) separated by the delimiter `d`,
+/// The common data line — numbers (module `number`) separated by the delimiter `d`,
 /// unread columns of printable ASCII, nothing else (no blanks, comments, spaces or `\r`
 /// inside) — parsed in one pass: the values by role (time in the file's unit). `None`
 /// sends the line to [`parse_line`], which gives the same values or names the problem, so
@@ -617,6 +617,13 @@ fn parse_line_fast(layout: &Layout, raw: &[u8], d: u8) -> Option<[f64; 7]> {
         }
     }
     (i == raw.len()).then_some(vals)
+}
+
+/// The number conversion of the reader's fast path (`fast-float2`): the finite `f64` of a
+/// decimal text, bit-identical to `str::parse::<f64>`; `None` for anything else — `inf`,
+/// `nan`, overflow, malformed or partial text — which the reader hands to `str::parse`.
+pub fn parse_plain_decimal(text: &[u8]) -> Option<f64> {
+    number::parse_prefix(text).and_then(|(v, k)| (k == text.len()).then_some(v))
 }
 
 /// Parses one decimal number with `str::parse` (correctly rounded); `None` when it is not
@@ -995,10 +1002,18 @@ impl<R: BufRead> ImuReader<R> {
                 a /= dt;
             }
         }
-        let s = ImuSample {
-            t: row.t,
-            gyro: self.opts.axis_map.apply(&g),
-            accel: self.opts.axis_map.apply(&a),
+        let s = if self.opts.axis_map.is_identity() {
+            ImuSample {
+                t: row.t,
+                gyro: g,
+                accel: a,
+            }
+        } else {
+            ImuSample {
+                t: row.t,
+                gyro: self.opts.axis_map.apply(&g),
+                accel: self.opts.axis_map.apply(&a),
+            }
         };
         // Unit conversion can overflow a huge but finite value (parsed values are finite).
         if scaled {
