@@ -11,7 +11,7 @@ use std::path::Path;
 use criterion::{criterion_group, criterion_main, BenchmarkId, Criterion, Throughput};
 use taraz_earth::Geodetic;
 use taraz_imu::allan::{allan_deviation, AllanOptions};
-use taraz_imu::io::{parse_plain_decimal, write_csv, ImuReader, ReadOptions};
+use taraz_imu::io::{write_csv, ImuReader, ReadOptions};
 use taraz_imu::sim::{Scenario, SensorNoise};
 use taraz_imu::{DataForm, ImuErrorSpec, SensorErrors};
 use taraz_sins::Attitude;
@@ -307,17 +307,6 @@ fn read_compare(c: &mut Criterion) {
                 let mut s = 0.0;
                 for f in &fields {
                     s += clinger(f.as_bytes())
-                        .or_else(|| f.parse::<f64>().ok())
-                        .expect("number");
-                }
-                black_box(s)
-            })
-        });
-        g.bench_function("numbers_taraz_plain_decimal_then_str_parse", |b| {
-            b.iter(|| {
-                let mut s = 0.0;
-                for f in &fields {
-                    s += parse_plain_decimal(f.as_bytes())
                         .or_else(|| f.parse::<f64>().ok())
                         .expect("number");
                 }

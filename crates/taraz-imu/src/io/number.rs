@@ -20,7 +20,9 @@ mod tests {
     use super::parse_prefix;
     use proptest::prelude::*;
 
-    /// The fast path, when it takes a string, gives `str::parse`'s bits and reads it all.
+    /// The fast path, when it takes a string, gives `str::parse`'s bits and reads it all;
+    /// `true` when it took it, or when `str::parse` overflows it to ±inf (which the fast
+    /// path must leave alone).
     fn same_as_std(s: &str) -> bool {
         match parse_prefix(s.as_bytes()) {
             Some((v, k)) => {
@@ -29,7 +31,7 @@ mod tests {
                 assert_eq!(v.to_bits(), want.to_bits(), "{s}: {v:e} vs std {want:e}");
                 true
             }
-            None => false,
+            None => s.parse::<f64>().is_ok_and(|v| v.is_infinite()),
         }
     }
 

@@ -395,3 +395,73 @@ fn lines_across_buffer_ends_read_the_same() {
         "{want}"
     );
 }
+
+/// The one-pass fast path (`parse_line_fast`) gives what the general `parse_line` gives —
+/// the same samples, or the same error on the same line — for lines it takes and lines it
+/// must leave alone. A 1-byte buffer never holds a whole line, so every line there goes
+/// through `parse_line`.
+#[test]
+fn fast_path_gives_the_general_paths_rows_and_errors() {
+    let good = |k: usize| format!("{},1e-4,-2e-4,3e-5,0.01,-0.02,-9.8", k as f64 * 0.01);
+    let read = |text: &str, cap: usize| {
+        read_csv(
+            std::io::BufReader::with_capacity(cap, text.as_bytes()),
+            &ReadOptions::default(),
+        )
+        .map(|l| l.samples)
+    };
+    // line 4 of each file is the variant (header, two good rows before it, one after)
+    let variants = [
+        "0.02,1e-4,-2e-4,3e-5,0.01,-0.02,-9.8,7", // an extra field
+        "0.02,1e-4,-2e-4,3e-5,0.01,-0.02",        // a field missing
+        "0.02,1e-4,-2e-4,3e-5,0.01,-0.02,-9.8,",  // a trailing delimiter
+        "0.02,1e-4,,3e-5,0.01,-0.02,-9.8",        // an empty field
+        "0.02, 1e-4,-2e-4,3e-5,0.01,-0.02,-9.8 ", // spaces (trimmed by parse_line)
+        "0.02,1e-4,-2e-4,3e-5,0.01,-0.02,-9.8\r", // CR LF
+        "0.02,inf,-2e-4,3e-5,0.01,-0.02,-9.8",    // non-finite word
+        "0.02,1e400,-2e-4,3e-5,0.01,-0.02,-9.8",  // overflow
+        "0.02,1e-4,-2e-4,3e-5,0.01,-0.02,-9.8e",  // malformed exponent
+        "0.02,0x1,-2e-4,3e-5,0.01,-0.02,-9.8",    // not decimal
+        "0.02,1e-4;-2e-4,3e-5,0.01,-0.02,-9.8",   // another delimiter inside
+        "#0.02,1e-4,-2e-4,3e-5,0.01,-0.02,-9.8",  // a comment
+        "0.02,1.000000000000000000000001,0,0,0,0,-9.8", // 25 digits
+    ];
+    for v in variants {
+        let text = format!(
+            "t,gx,gy,gz,ax,ay,az\n{}\n{}\n{v}\n{}\n",
+            good(0),
+            good(1),
+            good(3)
+        );
+        assert_eq!(read(&text, 8192), read(&text, 1), "{v:?}");
+    }
+    // an unread first column: a comment or odd text there must not pass as data
+    for v in [
+        "#c,0.02,1e-4,-2e-4,3e-5,0.01,-0.02,-9.8",
+        "é,0.02,1e-4,-2e-4,3e-5,0.01,-0.02,-9.8",
+        "x y,0.02,1e-4,-2e-4,3e-5,0.01,-0.02,-9.8",
+        "\t,0.02,1e-4,-2e-4,3e-5,0.01,-0.02,-9.8",
+    ] {
+        let text = format!(
+            "id,t,gx,gy,gz,ax,ay,az\na,{}\nb,{}\n{v}\nc,{}\n",
+            good(0),
+            good(1),
+            good(3)
+        );
+        assert_eq!(read(&text, 8192), read(&text, 1), "{v:?}");
+    }
+    // bytes that are not UTF-8 in the unread column: the general path names them
+    let mut bytes = format!("id,t,gx,gy,gz,ax,ay,az\na,{}\nb,{}\n", good(0), good(1)).into_bytes();
+    bytes.extend_from_slice(b"\xff,");
+    bytes.extend_from_slice(format!("{}\n", good(2)).as_bytes());
+    let read_bytes = |cap: usize| {
+        read_csv(
+            std::io::BufReader::with_capacity(cap, &bytes[..]),
+            &ReadOptions::default(),
+        )
+        .map(|l| l.samples)
+    };
+    let slow = read_bytes(1);
+    assert!(slow.is_err(), "{slow:?}");
+    assert_eq!(read_bytes(8192), slow);
+}
