@@ -1,7 +1,8 @@
 //! Decimal-to-`f64` conversion for the reader's fast path (docs/imu-data.md "Which parts
 //! are hand-written"): the `fast-float2` crate (Eisel–Lemire with a big-decimal fallback,
-//! correctly rounded, bit-identical to `str::parse::<f64>`), measured faster than
-//! `str::parse` and than the hand-written exact conversion it replaced. Non-finite results
+//! correctly rounded, bit-identical to `str::parse::<f64>`): 1.1–1.4 × faster than
+//! `str::parse` on 11-digit text, within the noise on 17-digit text, and not slower than
+//! the hand-written exact conversion tried in its place. Non-finite results
 //! (`inf`, `nan`, overflow) are not taken: the caller then uses `str::parse` and its
 //! `NonFinite` error.
 
