@@ -313,6 +313,24 @@ fn read_compare(c: &mut Criterion) {
                 black_box(s)
             })
         });
+        g.bench_function("numbers_fast_float2", |b| {
+            b.iter(|| {
+                let mut s = 0.0;
+                for f in &fields {
+                    s += fast_float2::parse::<f64, _>(f.as_bytes()).expect("number");
+                }
+                black_box(s)
+            })
+        });
+        g.bench_function("numbers_lexical_core", |b| {
+            b.iter(|| {
+                let mut s = 0.0;
+                for f in &fields {
+                    s += lexical_core::parse::<f64>(f.as_bytes()).expect("number");
+                }
+                black_box(s)
+            })
+        });
         g.finish();
     }
 }
