@@ -73,9 +73,12 @@ fn simulate(dir: &Path, extra: &str, name: &str) -> PathBuf {
 fn align(log: &Path, args: &[&str], in_memory: bool) -> Output {
     let mut c = taraz();
     c.arg("align").arg(log).args(SITE).args(args);
-    if in_memory {
-        c.arg("--in-memory");
-    }
+    // files up to 16 MiB are read into memory by default: stream every file here
+    c.arg(if in_memory {
+        "--in-memory"
+    } else {
+        "--stream-above=0"
+    });
     c.output().unwrap()
 }
 

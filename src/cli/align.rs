@@ -116,7 +116,17 @@ pub struct AlignArgs {
     /// path the streamed one is tested against).
     #[arg(long, hide = true)]
     pub in_memory: bool,
+    /// Stream a file larger than BYTES (default [`STREAM_ABOVE_BYTES`]); smaller files
+    /// are read once into memory. Hidden: the tests set 0 to stream every file.
+    #[arg(long, hide = true, value_name = "BYTES", default_value_t = STREAM_ABOVE_BYTES)]
+    pub stream_above: u64,
 }
+
+/// Files up to this size (16 MiB, ≈ 15 min at 200 Hz) are read once into memory (one
+/// parse: ≈ 110 B per sample plus the span copy, ≲ 50 MB); larger ones are streamed in
+/// passes (memory bounded by the span, ≈ 49 MB for 12 h at 200 Hz; docs/performance.md).
+/// So the peak memory is bounded independently of the log's length either way.
+pub const STREAM_ABOVE_BYTES: u64 = 16 << 20;
 
 fn parse_triple(text: &str, what: &str) -> Result<[f64; 3], CliError> {
     let parts: Vec<&str> = text.split(',').map(str::trim).collect();
@@ -332,15 +342,22 @@ pub struct Prepared {
     pub outcomes: Vec<Outcome>,
 }
 
-/// True when `taraz align` reads the log in two passes ([`super::align_stream`]): a
-/// file (or stdin with one `--window`), a static method named (`coarse`, `traditional`,
-/// `proposed`, `all`).
+/// True when `taraz align` reads the log in passes ([`super::align_stream`]): a static
+/// method named (`coarse`, `traditional`, `proposed`, `all`) and a file larger than
+/// `--stream-above` (or stdin with one `--window`).
 fn streamable(args: &AlignArgs) -> bool {
     let static_method = match Method::from_name(&args.method) {
         Some(m) => !m.moving_base(),
         None => args.method == "all",
     };
-    !args.in_memory && (args.input.rereadable() || args.window.len() == 1) && static_method
+    let large = || std::fs::metadata(&args.input.log).map_or(true, |m| m.len() > args.stream_above);
+    !args.in_memory
+        && static_method
+        && if args.input.rereadable() {
+            large()
+        } else {
+            args.window.len() == 1
+        }
 }
 
 /// The whole log read into memory: every method, stdin, and the refusals whose message
