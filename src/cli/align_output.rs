@@ -7,7 +7,7 @@ use std::path::Path;
 use nalgebra::Matrix3;
 use serde_json::{json, Value};
 use taraz_align::policy::{DataNoise, GradeEstimate, NoiseOrigin};
-use taraz_align::report::{euler_sigma, MethodReport};
+use taraz_align::report::{euler_sigma, MethodReport, Reason};
 use taraz_align::AlignWarning;
 use taraz_align::{AlignError, Method};
 use taraz_imu::units::{DEG, DEG_PER_H, DEG_PER_SQRT_H, MICRO_G, MPS_PER_SQRT_H};
@@ -221,12 +221,26 @@ pub fn print_report(ctx: &Context, outcomes: &[Outcome]) {
         };
         let att = r.attitude();
         let sig = deg3(&r.euler_sigma);
+        let claimed = r.attitude_sigma();
         for (i, name) in ["roll", "pitch", "heading"].iter().enumerate() {
-            let est = match att[i] {
-                Some(v) => format!("{:>12.5}°", v / DEG),
-                None => format!("{:>12} (raw {:.2}°, unreliable)", "—", r.euler[2] / DEG),
-            };
-            println!("  {name:<8} {est}  ± {:.5}° (1σ)", sig[i]);
+            match (att[i], claimed[i]) {
+                (Some(v), Some(_)) => {
+                    let est = format!("{:>12.5}°", v / DEG);
+                    println!("  {name:<8} {est}  ± {:.5}° (1σ)", sig[i]);
+                }
+                // not claimed: no value and no σ (taraz_align::report, one rule for every method)
+                _ => {
+                    let what = match r.heading_unclaimed() {
+                        Some(Reason::Unreliable) => "unreliable, not claimed; see the warnings",
+                        _ => "unknown, not claimed; see observability",
+                    };
+                    println!(
+                        "  {name:<8} {:>12} ({what}; raw {:.2}°)",
+                        "—",
+                        r.euler[i] / DEG
+                    );
+                }
+            }
         }
         if r.accel_bias_sigma.iter().any(Option::is_some) {
             let (ab, abs) = (
@@ -322,12 +336,13 @@ fn method_json(r: &MethodReport, truth: Option<&Truth>) -> Value {
         );
     }
     let att = r.attitude().map(|x| x.map(|v| v / DEG));
-    let sig = deg3(&r.euler_sigma);
+    let sig = r.attitude_sigma().map(|x| x.map(|v| v / DEG));
     let mut out = json!({
         "method": r.method.name(),
         "attitude_deg": { "roll": att[0], "pitch": att[1], "heading": att[2] },
         "attitude_sigma_deg": { "roll": sig[0], "pitch": sig[1], "heading": sig[2] },
         "heading_raw_deg": r.euler[2] / DEG,
+        "heading_unknown_reason": r.heading_unclaimed().map(|x| x.to_string()),
         "accel_bias_ug": scaled(&r.accel_bias, MICRO_G),
         "accel_bias_ug_sigma": scaled(&r.accel_bias_sigma, MICRO_G),
         "gyro_bias_deg_h": scaled(&r.gyro_bias, DEG_PER_H),

@@ -94,6 +94,13 @@ impl BiasMeans {
     }
 }
 
+/// Second moments (E[(cos δψ − 1)²], E[sin² δψ]) of a heading error δψ ~ N(0, `var`)
+/// (rad²): → (1.5, 0.5), the uniform heading's, as the variance grows.
+pub(crate) fn heading_error_moments(var: f64) -> (f64, f64) {
+    let (e1, e4) = ((-0.5 * var).exp(), (-2.0 * var).exp());
+    (1.0 - 2.0 * e1 + 0.5 * (1.0 + e4), 0.5 * (1.0 - e4))
+}
+
 /// What the proposed aligner adds to the framework (see the module docs).
 #[derive(Debug, Clone)]
 pub struct ProposedModel {
@@ -116,6 +123,8 @@ pub struct ProposedModel {
     /// Unknown mode, start heading σ above [`HEADING_SIGMA_LIMIT`]: the north gyro bias is
     /// not read from step 1 (see `bias_estimate`).
     heading_unobservable: bool,
+    /// Unknown mode: the start's heading variance √(J P_b Jᵀ + N)_DD², rad².
+    start_heading_var: f64,
     /// Unknown mode: [`vertical_accel_second_order_var`], m²/s⁴.
     vertical_accel_var: f64,
 }
@@ -206,6 +215,7 @@ impl ProposedAligner {
             bias_jacobian,
             start_noise: start.noise_cov,
             heading_unobservable,
+            start_heading_var: start_cov[(2, 2)].max(0.0),
             vertical_accel_var: vertical_accel_second_order_var(cfg),
         };
         let nominal = AugmentedNominal::new(AttitudeNominal {
@@ -285,21 +295,49 @@ impl ProposedModel {
                 if self.heading_unobservable {
                     // The coarse heading puts the mean horizontal gyro output on north, so
                     // the nav-horizontal gyro-bias error is Ω cos L (cos δψ − 1, sin δψ):
-                    // second moments 1.5 and 0.5 (Ω cos L)² for a uniform δψ, below the
-                    // prior. They set what leaks into the vertical body axis through the
-                    // tilt (the prior there made its σ 2-20× too large).
+                    // second moments `heading_error_moments` (1.5 and 0.5 (Ω cos L)² for a
+                    // uniform δψ), below the prior. They leak into the vertical body axis
+                    // through its tilt from the true level, which the coarse tilt estimates
+                    // with the error of the accelerometer-bias prior, σ_t per axis:
+                    // E|ĉ_h|² = |c_h|² + 2σ_t², so |ĉ_h|² − 2σ_t² (≥ 0) is used (that
+                    // tilt error's own leak, Ω cos L·σ_t, is in `step1_leak`; counting it
+                    // again through |ĉ_h|² made the vertical gyro-bias NEES 0.40 on
+                    // industrial MEMS at 7200 °/h).
                     let wh = self.site.w_ie_n[0].abs();
                     let mut lam = Matrix6::zeros();
                     for i in 0..6 {
                         lam[(i, i)] = info_prior[(i, i)];
                     }
-                    for (i, m) in [(3, 1.5), (4, 0.5)] {
-                        let v = (m * wh * wh).min(self.prior_sigma[i] * self.prior_sigma[i]);
-                        lam[(i, i)] = 1.0 / v.max(f64::MIN_POSITIVE);
+                    let tilt_var = self.tilt_error_var();
+                    let up = (0..3)
+                        .max_by(|&a, &b| {
+                            self.c_step1[(2, a)]
+                                .abs()
+                                .total_cmp(&self.c_step1[(2, b)].abs())
+                        })
+                        .unwrap_or(2);
+                    let h2 = 1.0 - self.c_step1[(2, up)].powi(2);
+                    let scale = if h2 > 0.0 {
+                        (1.0 - 2.0 * tilt_var / h2).max(0.0)
+                    } else {
+                        0.0
+                    };
+                    let (m_n, m_e) = heading_error_moments(self.start_heading_var);
+                    for (i, m) in [(3, m_n), (4, m_e)] {
+                        let v = (m * scale * wh * wh)
+                            .min(self.prior_sigma[i] * self.prior_sigma[i])
+                            .max((1e-9 * wh).powi(2));
+                        lam[(i, i)] = 1.0 / v;
                     }
                     let rot = self.nav_rotation();
                     info_prior = rot.transpose() * lam * rot;
                 }
+                // What step 1 measures: the coarse attitude error ε = J b rotates gravity and
+                // the Earth rate into the nav bias samples, b̂ⁿ = R b + [[−[gⁿ×]]; [ωⁿ×]] J b
+                // (first order); the vertical gyro row picks up −Ω cos L·a_N/g, the
+                // unobservable north accelerometer bias (navigation loose, 600 s: that term
+                // is 0.6× the ARW/√T of the mean and made the vertical gyro-bias NEES 1.7).
+                let h = rot + self.step1_leak();
                 let fused = sub.try_inverse().and_then(|li| {
                     let mut ln = Matrix6::zeros();
                     for i in 0..k {
@@ -307,7 +345,7 @@ impl ProposedModel {
                             ln[(obs[i], obs[j])] = li[(i, j)];
                         }
                     }
-                    (info_prior + rot.transpose() * ln * rot).try_inverse()
+                    (info_prior + h.transpose() * ln * h).try_inverse()
                 });
                 cov = match fused {
                     Some(c) => taraz_filter::symmetrize(&c),
@@ -335,6 +373,27 @@ impl ProposedModel {
             }
         }
         (mean, cov)
+    }
+
+    /// Variance (rad², per horizontal axis) of the coarse tilt error: the horizontal
+    /// accelerometer-bias prior and the mean's white noise over g.
+    fn tilt_error_var(&self) -> f64 {
+        let g = self.site.g_n.norm();
+        let vrw = self.vrw.max();
+        (self.prior_sigma[0].powi(2) + vrw * vrw / self.duration.max(1e-9)) / (g * g)
+    }
+
+    /// Unknown mode: how the start's bias-driven attitude error ε = J b enters the step-1
+    /// nav means, `[[−[gⁿ×] J]; [[ω_ieⁿ×] J]]` (6×6 over the body biases): the accelerometer
+    /// samples see ε × gⁿ, the gyro samples ω_ieⁿ × ε.
+    fn step1_leak(&self) -> Matrix6<f64> {
+        let j = &self.bias_jacobian;
+        let mut l = Matrix6::zeros();
+        l.fixed_view_mut::<3, 6>(0, 0)
+            .copy_from(&(-skew(&self.site.g_n) * j));
+        l.fixed_view_mut::<3, 6>(3, 0)
+            .copy_from(&(skew(&self.site.w_ie_n) * j));
+        l
     }
 
     /// Unknown mode: attitude covariance due to the bias components the coarse attitude

@@ -14,6 +14,13 @@
 //!   length (known attitude) or on the missing attitude (a horizontal accelerometer bias
 //!   looks like a tilt, the east gyro bias like a heading error).
 //! * the coarse method estimates no bias.
+//!
+//! One rule for every method (coarse, traditional, proposed, ...): a heading that is not
+//! observable is not claimed — no value and no σ ([`MethodReport::attitude`],
+//! [`MethodReport::attitude_sigma`] give `None`; the raw value and the verdict's reason
+//! stay available). Above [`HEADING_SIGMA_LIMIT`] a σ is not a usable claim: the heading
+//! error is then far from Gaussian (at σ_ψ ≈ 46° the field Monte Carlo's heading NEES sits
+//! on the band's edge for every method), see docs/paper-reproduction.md.
 
 use std::fmt;
 
@@ -445,5 +452,24 @@ impl MethodReport {
             Some(self.euler[1]),
             self.heading_observable().then_some(self.euler[2]),
         ]
+    }
+
+    /// The claimed 1σ of [roll, pitch, heading], rad: the heading's `None` when the heading
+    /// is not claimed (see the module docs; the filter's value stays in `euler_sigma`).
+    pub fn attitude_sigma(&self) -> [Option<f64>; 3] {
+        [
+            Some(self.euler_sigma[0]),
+            Some(self.euler_sigma[1]),
+            self.heading_observable().then_some(self.euler_sigma[2]),
+        ]
+    }
+
+    /// Why the heading is not claimed (the heading verdict's reason), `None` when it is.
+    pub fn heading_unclaimed(&self) -> Option<Reason> {
+        self.verdicts
+            .iter()
+            .find(|v| v.component == Component::Heading)
+            .filter(|v| !v.observable)
+            .map(|v| v.reason)
     }
 }

@@ -7,8 +7,10 @@
 //! turn-on draw, `taraz_imu::sim::TurnOn`), white noise of the scenario, the scenario's
 //! true attitude (the unknown mode claims nothing about it); the coarse, traditional and
 //! proposed aligners run on the same stream. NEES are taken over the components each
-//! method calls observable: the bias components flagged observable, the attitude
-//! components with σ < 90° (heading included whenever the method claims it).
+//! method claims, as its report tells the user ([`Claims`], from
+//! `taraz_align::report::MethodReport`): the bias components it calls observable, roll and
+//! pitch, and the heading only where it is observable (σ ≤ `HEADING_SIGMA_LIMIT`, gyro-bias
+//! limit below the Earth rate; the same rule for every method).
 //!
 //! The grid ([`FieldCell`]): grade (white noise and datasheet turn-on bias σ), prior
 //! level (tight = 0.1×, default = 1×, loose = 10× the grade's turn-on σ, gyro and
@@ -132,17 +134,57 @@ pub fn tilt_heading_error(
     Vector3::new(eps_t[0], eps_t[1], -rz[(1, 0)].atan2(rz[(0, 0)]))
 }
 
-/// NEES of the [`tilt_heading_error`] over the components with σ < 90° (the ones the
-/// method claims), with the result's attitude covariance.
+/// What a method's report claims ([`taraz_align::report::MethodReport`]): attitude
+/// [roll, pitch, heading] (the tilt [ε_N, ε_E] with roll and pitch, ε_D with the heading)
+/// and bias [b_a; b_g] components whose value it prints.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub struct Claims {
+    /// Roll, pitch, heading claimed.
+    pub attitude: [bool; 3],
+    /// Bias components claimed (observable verdicts).
+    pub bias: [bool; 6],
+}
+
+impl Claims {
+    /// The claims of the report on `r` run with `cfg`.
+    pub fn of(r: &taraz_align::AlignResult, cfg: &taraz_align::AlignConfig) -> Self {
+        let rep = taraz_align::report::MethodReport::new(r, cfg);
+        let att = rep.attitude_sigma();
+        let observable = |c: taraz_align::report::Component| {
+            rep.verdicts
+                .iter()
+                .any(|v| v.component == c && v.observable)
+        };
+        use taraz_align::report::Component;
+        Self {
+            attitude: [
+                att[0].is_some() && observable(Component::Roll),
+                att[1].is_some() && observable(Component::Pitch),
+                att[2].is_some(),
+            ],
+            bias: std::array::from_fn(|i| {
+                observable(if i < 3 {
+                    Component::AccelBias(i)
+                } else {
+                    Component::GyroBias(i - 3)
+                })
+            }),
+        }
+    }
+}
+
+/// NEES of the [`tilt_heading_error`] over the claimed components ([`Claims`]: the tilt
+/// with roll and pitch, ε_D with the heading), with the result's attitude covariance.
 pub fn field_attitude_nees(
     o: &MethodOutcome,
+    claims: &Claims,
     truth: &taraz_sins::Attitude,
 ) -> Option<(f64, usize)> {
     let a = &o.result.attitude;
     let e = tilt_heading_error(&a.c_b_n(), &truth.c_b_n());
-    let s = a.sigma();
+    let c = claims.attitude;
     let idx: Vec<usize> = (0..3)
-        .filter(|&i| s[i] < std::f64::consts::FRAC_PI_2)
+        .filter(|&i| if i < 2 { c[0] && c[1] } else { c[2] })
         .collect();
     if idx.is_empty() {
         return None;
@@ -163,6 +205,8 @@ pub struct FieldRun {
     pub gyro_bias: Vector3<f64>,
     /// Per method of [`FIELD_METHODS`], in order.
     pub outcomes: Vec<Result<MethodOutcome, AlignError>>,
+    /// What each successful outcome's report claims (same order; `None` for a failure).
+    pub claims: Vec<Option<Claims>>,
 }
 
 /// One unknown-attitude run of [`FIELD_METHODS`] on `s` with biases drawn from
@@ -214,7 +258,12 @@ pub fn field_run_with_draw(s: &Scenario, seed: u64, draw: &Priors) -> Result<Fie
     let mut cfg = s.config(seed);
     cfg.mode = Mode::UnknownAttitude;
     let truth = s.truth();
-    let outcomes = taraz_align::align_methods(stream, &cfg, &FIELD_METHODS)?
+    let results = taraz_align::align_methods(stream, &cfg, &FIELD_METHODS)?;
+    let claims = results
+        .iter()
+        .map(|r| r.as_ref().ok().map(|r| Claims::of(r, &cfg)))
+        .collect();
+    let outcomes = results
         .into_iter()
         .map(|r| r.map(|r| MethodOutcome::new(r, &truth, &turn_on.accel_bias, &turn_on.gyro_bias)))
         .collect();
@@ -222,6 +271,7 @@ pub fn field_run_with_draw(s: &Scenario, seed: u64, draw: &Priors) -> Result<Fie
         accel_bias: turn_on.accel_bias,
         gyro_bias: turn_on.gyro_bias,
         outcomes,
+        claims,
     })
 }
 
@@ -270,16 +320,16 @@ impl NeesStat {
 pub struct FieldMethodStats {
     /// The method.
     pub method: Method,
-    /// Attitude NEES (components with σ < 90°).
+    /// Attitude NEES (claimed components, [`Claims`]).
     pub attitude: Option<NeesStat>,
     /// Level (ε_N, ε_E) NEES alone, 2 dof.
     pub level: Option<NeesStat>,
-    /// Heading (ε_D) NEES alone, 1 dof, over the runs whose σ_D < 90°.
+    /// Heading (ε_D) NEES alone, 1 dof, over the runs that claim the heading.
     pub heading: Option<NeesStat>,
-    /// Bias NEES (components flagged observable).
+    /// Bias NEES (claimed components).
     pub bias: Option<NeesStat>,
-    /// Per bias component [b_a; b_g] (body): its own 1-dof NEES over the runs that flag it
-    /// observable (to tell which component breaks a bias NEES).
+    /// Per bias component [b_a; b_g] (body): its own 1-dof NEES over the runs that claim
+    /// it (to tell which component breaks a bias NEES).
     pub bias_component: [Option<NeesStat>; 6],
     /// Smallest reported σ of ε_D over the runs, rad.
     pub heading_sigma_min: f64,
@@ -319,9 +369,14 @@ pub fn field_stats(
         .iter()
         .enumerate()
         .map(|(k, &method)| {
-            let ok: Vec<&MethodOutcome> = runs
+            // the successful runs: (run, outcome, claims)
+            let ok: Vec<(&FieldRun, &MethodOutcome, Claims)> = runs
                 .iter()
-                .filter_map(|r| r.outcomes.get(k).and_then(|o| o.as_ref().ok()))
+                .filter_map(|r| {
+                    let o = r.outcomes.get(k)?.as_ref().ok()?;
+                    let c = r.claims.get(k).copied().flatten()?;
+                    Some((r, o, c))
+                })
                 .collect();
             let first_failure = runs
                 .iter()
@@ -329,36 +384,44 @@ pub fn field_stats(
                 .map(|e| e.to_string());
             let att: Vec<(f64, usize)> = ok
                 .iter()
-                .filter_map(|o| field_attitude_nees(o, &truth))
+                .filter_map(|(_, o, c)| field_attitude_nees(o, c, &truth))
                 .collect();
-            let bias: Vec<(f64, usize)> = ok.iter().filter_map(|o| o.nees).collect();
-            let bias_component: [Option<NeesStat>; 6] = std::array::from_fn(|c| {
+            let err = |r: &FieldRun, o: &MethodOutcome, i: usize| {
+                let (est, tru) = if i < 3 {
+                    (o.result.accel_bias[i], r.accel_bias[i])
+                } else {
+                    (o.result.gyro_bias[i - 3], r.gyro_bias[i - 3])
+                };
+                est - tru
+            };
+            // bias NEES over the claimed components, with their joint covariance
+            let bias: Vec<(f64, usize)> = ok
+                .iter()
+                .filter_map(|(r, o, c)| {
+                    let idx: Vec<usize> = (0..6).filter(|&i| c.bias[i]).collect();
+                    if idx.is_empty() {
+                        return None;
+                    }
+                    let n = idx.len();
+                    let p = nalgebra::DMatrix::from_fn(n, n, |a, b| {
+                        o.result.bias_cov[(idx[a], idx[b])]
+                    });
+                    let e = nalgebra::DVector::from_fn(n, |a, _| err(r, o, idx[a]));
+                    p.cholesky().map(|ch| (e.dot(&ch.solve(&e)), n))
+                })
+                .collect();
+            let bias_component: [Option<NeesStat>; 6] = std::array::from_fn(|i| {
                 let v: Vec<(f64, usize)> = ok
                     .iter()
-                    .zip(
-                        runs.iter()
-                            .filter(|r| r.outcomes.get(k).is_some_and(|o| o.is_ok())),
-                    )
-                    .filter(|(o, _)| o.result.observability[c].observable)
-                    .map(|(o, r)| {
-                        let truth = if c < 3 {
-                            r.accel_bias[c]
-                        } else {
-                            r.gyro_bias[c - 3]
-                        };
-                        let est = if c < 3 {
-                            o.result.accel_bias[c]
-                        } else {
-                            o.result.gyro_bias[c - 3]
-                        };
-                        ((est - truth).powi(2) / o.result.bias_cov[(c, c)], 1)
-                    })
+                    .filter(|(_, _, c)| c.bias[i])
+                    .map(|(r, o, _)| (err(r, o, i).powi(2) / o.result.bias_cov[(i, i)], 1))
                     .collect();
                 NeesStat::of(&v, level_p)
             });
             let level: Vec<(f64, usize)> = ok
                 .iter()
-                .filter_map(|o| {
+                .filter(|(_, _, c)| c.attitude[0] && c.attitude[1])
+                .filter_map(|(_, o, _)| {
                     let a = &o.result.attitude;
                     let e = tilt_heading_error(&a.c_b_n(), &truth.c_b_n());
                     let p = a.cov.fixed_view::<2, 2>(0, 0).into_owned();
@@ -368,13 +431,13 @@ pub fn field_stats(
                 .collect();
             let mut heading = Vec::new();
             let (mut smin, mut ssum, mut esum) = (f64::INFINITY, 0.0, 0.0);
-            for o in &ok {
+            for (_, o, c) in &ok {
                 let sd = o.result.attitude.sigma()[2];
                 let e = tilt_heading_error(&o.result.attitude.c_b_n(), &truth.c_b_n())[2];
                 smin = smin.min(sd);
                 ssum += sd;
                 esum += e * e;
-                if sd < std::f64::consts::FRAC_PI_2 {
+                if c.attitude[2] {
                     heading.push(((e / sd).powi(2), 1));
                 }
             }
