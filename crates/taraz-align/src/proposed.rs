@@ -94,11 +94,54 @@ impl BiasMeans {
     }
 }
 
-/// Second moments (E[(cos δψ − 1)²], E[sin² δψ]) of a heading error δψ ~ N(0, `var`)
-/// (rad²): → (1.5, 0.5), the uniform heading's, as the variance grows.
-pub(crate) fn heading_error_moments(var: f64) -> (f64, f64) {
-    let (e1, e4) = ((-0.5 * var).exp(), (-2.0 * var).exp());
-    (1.0 - 2.0 * e1 + 0.5 * (1.0 + e4), 0.5 * (1.0 - e4))
+/// Second moments (E[(cos δψ − 1)²], E[sin² δψ]) of the coarse heading error at rest,
+/// δψ = the angle of (Ω cos L + b_N, b_E) with b_N, b_E ~ N(0, s²) (the nav-horizontal
+/// gyro error, bias prior and white noise of the mean): the projected normal density
+/// 2π p(θ) = e^{−μ²/2} + √(2π) μ cos θ e^{−μ² sin²θ/2} Φ(μ cos θ), μ = Ω cos L/s,
+/// integrated by the midpoint rule (periodic: 720 nodes converge fast). → (1.5, 0.5),
+/// the uniform heading's, as μ → 0; → (0, 0) as μ → ∞.
+pub(crate) fn heading_error_moments(mu: f64) -> (f64, f64) {
+    const N: usize = 720;
+    let (mut m_n, mut m_e, mut norm) = (0.0, 0.0, 0.0);
+    for k in 0..N {
+        let th = -std::f64::consts::PI + 2.0 * std::f64::consts::PI * (k as f64 + 0.5) / N as f64;
+        let (sn, cs) = th.sin_cos();
+        let a = mu * cs;
+        // p(θ) ∝ e^{−μ²/2} + √(2π) a e^{−μ² sin²θ/2} Φ(a)
+        let p = (-0.5 * mu * mu).exp()
+            + (2.0 * std::f64::consts::PI).sqrt()
+                * a
+                * (-0.5 * mu * mu * sn * sn).exp()
+                * normal_cdf(a);
+        norm += p;
+        m_n += p * (cs - 1.0).powi(2);
+        m_e += p * sn * sn;
+    }
+    (m_n / norm, m_e / norm)
+}
+
+/// Standard normal CDF Φ(x) = erfc(−x/√2)/2, erfc by Numerical Recipes' `erfcc`
+/// (Chebyshev fit, relative error < 1.2e-7).
+fn normal_cdf(x: f64) -> f64 {
+    let z = (-x / std::f64::consts::SQRT_2).abs();
+    let t = 1.0 / (1.0 + 0.5 * z);
+    let r = t
+        * (-z * z - 1.265_512_23
+            + t * (1.000_023_68
+                + t * (0.374_091_96
+                    + t * (0.096_784_18
+                        + t * (-0.186_288_06
+                            + t * (0.278_868_07
+                                + t * (-1.135_203_98
+                                    + t * (1.488_515_87
+                                        + t * (-0.822_152_23 + t * 0.170_872_77)))))))))
+            .exp();
+    let erfc = if -x / std::f64::consts::SQRT_2 >= 0.0 {
+        r
+    } else {
+        2.0 - r
+    };
+    0.5 * erfc
 }
 
 /// What the proposed aligner adds to the framework (see the module docs).
@@ -123,8 +166,6 @@ pub struct ProposedModel {
     /// Unknown mode, start heading σ above [`HEADING_SIGMA_LIMIT`]: the north gyro bias is
     /// not read from step 1 (see `bias_estimate`).
     heading_unobservable: bool,
-    /// Unknown mode: the start's heading variance √(J P_b Jᵀ + N)_DD², rad².
-    start_heading_var: f64,
     /// Unknown mode: [`vertical_accel_second_order_var`], m²/s⁴.
     vertical_accel_var: f64,
 }
@@ -215,7 +256,6 @@ impl ProposedAligner {
             bias_jacobian,
             start_noise: start.noise_cov,
             heading_unobservable,
-            start_heading_var: start_cov[(2, 2)].max(0.0),
             vertical_accel_var: vertical_accel_second_order_var(cfg),
         };
         let nominal = AugmentedNominal::new(AttitudeNominal {
@@ -296,7 +336,8 @@ impl ProposedModel {
                     // The coarse heading puts the mean horizontal gyro output on north, so
                     // the nav-horizontal gyro-bias error is Ω cos L (cos δψ − 1, sin δψ):
                     // second moments `heading_error_moments` (1.5 and 0.5 (Ω cos L)² for a
-                    // uniform δψ), below the prior. They leak into the vertical body axis
+                    // uniform δψ; a Gaussian δψ of the start's σ_ψ gave NEES 1.17 at σ_ψ 46°),
+                    // below the prior. They leak into the vertical body axis
                     // through its tilt from the true level, which the coarse tilt estimates
                     // with the error of the accelerometer-bias prior, σ_t per axis:
                     // E|ĉ_h|² = |c_h|² + 2σ_t², so |ĉ_h|² − 2σ_t² (≥ 0) is used (that
@@ -322,7 +363,10 @@ impl ProposedModel {
                     } else {
                         0.0
                     };
-                    let (m_n, m_e) = heading_error_moments(self.start_heading_var);
+                    let s_g = (self.prior_sigma[3].powi(2)
+                        + self.arw.max().powi(2) / self.duration.max(1e-9))
+                    .sqrt();
+                    let (m_n, m_e) = heading_error_moments(wh / s_g.max(f64::MIN_POSITIVE));
                     for (i, m) in [(3, m_n), (4, m_e)] {
                         let v = (m * scale * wh * wh)
                             .min(self.prior_sigma[i] * self.prior_sigma[i])
@@ -494,5 +538,39 @@ impl FineModel<9, 6> for ProposedModel {
             state.nominal.inner.attitude.c_b_n(),
             block3(&state.error.cov(), 3),
         )
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    /// The projected-normal moments against a direct Monte Carlo of the angle of
+    /// (μ + x, y), x, y ~ N(0, 1), and their uniform (μ = 0) limit.
+    #[test]
+    fn heading_error_moments_match_the_angle_distribution() {
+        use rand::SeedableRng;
+        use rand_distr::{Distribution, StandardNormal};
+        let (a, b) = heading_error_moments(0.0);
+        assert!((a - 1.5).abs() < 1e-9 && (b - 0.5).abs() < 1e-9, "{a} {b}");
+        let mut rng = rand_chacha::ChaCha8Rng::seed_from_u64(5);
+        for mu in [0.5, 1.24, 3.0] {
+            let n = 200_000;
+            let (mut sn, mut se) = (0.0, 0.0);
+            for _ in 0..n {
+                let x: f64 = StandardNormal.sample(&mut rng);
+                let y: f64 = StandardNormal.sample(&mut rng);
+                let th = y.atan2(mu + x);
+                sn += (th.cos() - 1.0).powi(2);
+                se += th.sin().powi(2);
+            }
+            let (m_n, m_e) = heading_error_moments(mu);
+            // 200k samples: relative standard error of these means < 0.5 %; 2 % allowed
+            let (d_n, d_e) = (sn / n as f64 / m_n - 1.0, se / n as f64 / m_e - 1.0);
+            assert!(
+                d_n.abs() < 0.02 && d_e.abs() < 0.02,
+                "μ {mu}: {d_n:e} {d_e:e}"
+            );
+        }
     }
 }

@@ -106,9 +106,11 @@ fn grid(cells: &[(Grade, PriorLevel)], durations: &[f64], methods: &[&str]) -> V
 }
 
 /// The cells where the three static methods are honest today: navigation and tactical
-/// grades at every prior (σ_ψ from 0.02° to 46°; above `HEADING_SIGMA_LIMIT` the fine
-/// methods report the heading and the horizontal gyro biases unobservable), industrial
-/// MEMS at the tight and default priors (heading uniform), 120 s and 600 s.
+/// grades at every prior (σ_ψ from 0.02° to 46°; above `HEADING_SIGMA_LIMIT` no method
+/// claims the heading, and the fine methods report the horizontal gyro biases
+/// unobservable), industrial MEMS at the tight and default priors (heading uniform), 120 s
+/// and 600 s; industrial MEMS at the loose prior for the coarse and proposed methods (the
+/// traditional EKF diverges there in 1-3 of 60 runs: `field_grid_known_failures`).
 #[test]
 fn field_grid_nees_inside_band() {
     use PriorLevel::*;
@@ -122,12 +124,40 @@ fn field_grid_nees_inside_band() {
         (Grade::IndustrialMems, Tight),
         (Grade::IndustrialMems, Default),
     ];
-    let bad = grid(
+    let mut bad = grid(
         &cells,
         &[120.0, 600.0],
         &["coarse", "traditional", "proposed"],
     );
+    bad.extend(grid(
+        &[(Grade::IndustrialMems, Loose)],
+        &[120.0, 600.0],
+        &["coarse", "proposed"],
+    ));
     assert!(bad.is_empty(), "{}", bad.join("\n"));
+}
+
+/// The field Monte Carlo counts what the report claims: at the tactical loose prior
+/// (σ_ψ ≈ 46° > `HEADING_SIGMA_LIMIT`) no method claims the heading, so no heading NEES
+/// is taken and the joint attitude NEES is over the tilt (2 dof); at the tight prior
+/// (σ_ψ ≈ 1.4°) every method claims it (3 dof). Counting σ < 90° instead put the heading
+/// NEES of all three methods at 1.21-1.23, on or above the band's edge (the error is not
+/// Gaussian at 46°).
+#[test]
+fn field_mc_counts_only_claimed_components() {
+    for (prior, dim) in [(PriorLevel::Loose, 2.0), (PriorLevel::Tight, 3.0)] {
+        let st = field_cell(cell(Grade::Tactical, prior, 120.0), 20, 1, 0.95).unwrap();
+        for m in &st.methods {
+            assert_eq!(
+                m.heading.is_some(),
+                dim == 3.0,
+                "{:?} {:?}",
+                prior,
+                m.method
+            );
+            assert_eq!(m.attitude.unwrap().dim, dim, "{:?} {:?}", prior, m.method);
+        }
+    }
 }
 
 /// Proposed method at small σ (navigation and tactical, tight prior): its step 2 moves
@@ -221,16 +251,16 @@ fn field_grid_coarse_everywhere() {
     }
 }
 
-/// The cells outside their band today (docs/paper-reproduction.md, field-mode grid, has
-/// the numbers and causes): industrial MEMS at the loose prior (7200 °/h, 160 mg), where
-/// the traditional EKF diverges in 1-2 of 60 runs and the proposed vertical-bias σ is
-/// conservative (the second-order vertical accelerometer term, NEES 0.5 on 1 dof). Run
-/// with `--ignored`.
+/// The cell outside its band today (docs/paper-reproduction.md, field-mode grid, has the
+/// numbers and causes): the traditional method on industrial MEMS at the loose prior
+/// (7200 °/h, 160 mg), whose EKF diverges to a non-finite navigation state in 1-3 of 60
+/// runs at 10 Hz (none of 200 at 100 Hz; a run that goes far off is flagged unreliable
+/// by the NIS monitor and claims nothing). Run with `--ignored`.
 #[test]
-#[ignore = "known σ issues in taraz-align at a 7200 °/h prior, see docs/paper-reproduction.md"]
+#[ignore = "traditional EKF divergence at a 7200 °/h prior, see docs/paper-reproduction.md"]
 fn field_grid_known_failures() {
     let cells = [(Grade::IndustrialMems, PriorLevel::Loose)];
-    let bad = grid(&cells, &[120.0, 600.0], &["traditional", "proposed"]);
+    let bad = grid(&cells, &[120.0, 600.0], &["traditional"]);
     assert!(bad.is_empty(), "{}", bad.join("\n"));
 }
 
