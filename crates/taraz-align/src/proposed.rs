@@ -285,7 +285,7 @@ impl ProposedModel {
     /// reference-error part J σ_ref² Jᵀ in the known mode, plus the prior variance of the
     /// nav components that are zero by construction in the unknown mode).
     fn bias_estimate(&self) -> (Vector6<f64>, Matrix6<f64>) {
-        let mean = self.step1.mean();
+        let mut mean = self.step1.mean();
         let mut cov = match self.cov_model {
             BiasCovModel::SampleCovariance => self.step1.cov_of_mean(),
             BiasCovModel::WhiteNoise => {
@@ -389,10 +389,23 @@ impl ProposedModel {
                             ln[(obs[i], obs[j])] = li[(i, j)];
                         }
                     }
-                    (info_prior + h.transpose() * ln * h).try_inverse()
+                    let p = (info_prior + h.transpose() * ln * h).try_inverse()?;
+                    Some((p, h.transpose() * ln * (rot * mean)))
                 });
                 cov = match fused {
-                    Some(c) => taraz_filter::symmetrize(&c),
+                    Some((c, info_z)) => {
+                        // the estimate that goes with this covariance is the posterior mean
+                        // (prior mean 0), not the raw step-1 mean: the raw mean's error is
+                        // larger by 1/(1 − r²) with r = σ/σ_prior, 4 % at the observability
+                        // threshold (navigation loose, 600 s: vertical gyro NEES 1.10 over
+                        // 800 runs at 100 Hz with the raw mean). Not with the heading
+                        // unknown: there the raw nav-horizontal gyro error is modelled by
+                        // its moments above, which describe the raw mean.
+                        if !self.heading_unobservable {
+                            mean = c * info_z;
+                        }
+                        taraz_filter::symmetrize(&c)
+                    }
                     // singular step-1 covariance: the prior alone is the posterior
                     None => Matrix6::from_diagonal(&self.prior_sigma.map(|s| s * s)),
                 };

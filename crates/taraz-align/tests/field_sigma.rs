@@ -126,3 +126,39 @@ fn heading_above_the_limit_is_not_claimed_by_any_method() {
         }
     }
 }
+
+/// The proposed method's bias estimate is the posterior mean that goes with its
+/// covariance, for every component, claimed or not: at the navigation tight prior
+/// (0.0003 °/h against ARW/√T = 0.011 °/h after 120 s) the raw step-1 mean of the
+/// vertical and north gyro biases is 40× its σ (NEES ~10³); the posterior mean shrinks it
+/// to the prior. 100 runs, 6 components: Bonferroni-corrected 1-dof bands.
+#[test]
+fn proposed_bias_estimate_goes_with_its_covariance() {
+    let s = cell(Grade::Navigation, PriorLevel::Tight, 120.0)
+        .scenario()
+        .unwrap();
+    let runs = 100;
+    let mut nees = [0.0; 6];
+    for seed in 1..=runs {
+        let r = field_run(&s, seed).unwrap();
+        let o = r.outcomes[2].as_ref().unwrap();
+        assert_eq!(o.result.method.name(), "proposed");
+        for (i, n) in nees.iter_mut().enumerate() {
+            let (est, tru) = if i < 3 {
+                (o.result.accel_bias[i], r.accel_bias[i])
+            } else {
+                (o.result.gyro_bias[i - 3], r.gyro_bias[i - 3])
+            };
+            *n += (est - tru).powi(2) / o.result.bias_cov[(i, i)] / runs as f64;
+        }
+    }
+    let p = 0.05 / 6.0 / 2.0;
+    let q = |p: f64| taraz_filter::chi2_quantile(p, runs as f64).unwrap() / runs as f64;
+    let (lo, hi) = (q(p), q(1.0 - p));
+    for (i, n) in nees.iter().enumerate() {
+        assert!(
+            *n >= lo && *n <= hi,
+            "component {i}: NEES {n:.3} outside [{lo:.3}, {hi:.3}]"
+        );
+    }
+}
