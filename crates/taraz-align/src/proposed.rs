@@ -332,6 +332,7 @@ impl ProposedModel {
                         .prior_sigma
                         .map(|s| 1.0 / (s * s).max(f64::MIN_POSITIVE)),
                 );
+                let mut leak_var = [0.0; 2];
                 if self.heading_unobservable {
                     // The coarse heading puts the mean horizontal gyro output on north, so
                     // the nav-horizontal gyro-bias error is Ω cos L (cos δψ − 1, sin δψ):
@@ -349,29 +350,14 @@ impl ProposedModel {
                     for i in 0..6 {
                         lam[(i, i)] = info_prior[(i, i)];
                     }
-                    let tilt_var = self.tilt_error_var();
-                    let up = (0..3)
-                        .max_by(|&a, &b| {
-                            self.c_step1[(2, a)]
-                                .abs()
-                                .total_cmp(&self.c_step1[(2, b)].abs())
-                        })
-                        .unwrap_or(2);
-                    let h2 = 1.0 - self.c_step1[(2, up)].powi(2);
-                    let scale = if h2 > 0.0 {
-                        (1.0 - 2.0 * tilt_var / h2).max(0.0)
-                    } else {
-                        0.0
-                    };
                     let s_g = (self.prior_sigma[3].powi(2)
                         + self.arw.max().powi(2) / self.duration.max(1e-9))
                     .sqrt();
                     let (m_n, m_e) = heading_error_moments(wh / s_g.max(f64::MIN_POSITIVE));
                     for (i, m) in [(3, m_n), (4, m_e)] {
-                        let v = (m * scale * wh * wh)
-                            .min(self.prior_sigma[i] * self.prior_sigma[i])
-                            .max((1e-9 * wh).powi(2));
-                        lam[(i, i)] = 1.0 / v;
+                        let v = (m * wh * wh).min(self.prior_sigma[i] * self.prior_sigma[i]);
+                        lam[(i, i)] = 1.0 / v.max(f64::MIN_POSITIVE);
+                        leak_var[i - 3] = v;
                     }
                     let rot = self.nav_rotation();
                     info_prior = rot.transpose() * lam * rot;
@@ -415,6 +401,27 @@ impl ProposedModel {
                 d[(2, 2)] = self.vertical_accel_var;
                 cov += rot.transpose() * d * rot;
                 if self.heading_unobservable {
+                    // the leak through the true tilt (see above): remove the 2σ_t² part of
+                    // |ĉ_h|² from the vertical body axis (after the fusion: scaling the
+                    // nav-horizontal variances instead made the information matrix
+                    // ill-conditioned, 1e26 against 30, when the tilt error dominates)
+                    let up = (0..3)
+                        .max_by(|&a, &b| {
+                            self.c_step1[(2, a)]
+                                .abs()
+                                .total_cmp(&self.c_step1[(2, b)].abs())
+                        })
+                        .unwrap_or(2);
+                    let (cn, ce) = (self.c_step1[(0, up)], self.c_step1[(1, up)]);
+                    let h2 = cn * cn + ce * ce;
+                    let keep = if h2 > 0.0 {
+                        (1.0 - 2.0 * self.tilt_error_var() / h2).max(0.0)
+                    } else {
+                        0.0
+                    };
+                    let removed = (1.0 - keep) * (cn * cn * leak_var[0] + ce * ce * leak_var[1]);
+                    let k = 3 + up;
+                    cov[(k, k)] = (cov[(k, k)] - removed).max(0.0);
                     // which body axis is north is not known: the horizontal body gyro
                     // biases (those not mostly vertical) are reported at their prior
                     for i in 3..6 {

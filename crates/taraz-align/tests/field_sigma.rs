@@ -129,9 +129,9 @@ fn heading_above_the_limit_is_not_claimed_by_any_method() {
 
 /// The proposed method's bias estimate is the posterior mean that goes with its
 /// covariance, for every component, claimed or not: at the navigation tight prior
-/// (0.0003 °/h against ARW/√T = 0.011 °/h after 120 s) the raw step-1 mean of the
-/// vertical and north gyro biases is 40× its σ (NEES ~10³); the posterior mean shrinks it
-/// to the prior. 100 runs, 6 components: Bonferroni-corrected 1-dof bands.
+/// (0.0003 °/h against ARW/√T = 0.011 °/h after 120 s) the raw step-1 means of the
+/// unclaimed gyro biases are ≈ 30 σ off (NEES 10³ on gyro x); the posterior mean shrinks
+/// them to the prior. 100 runs, 6 components: Bonferroni-corrected 1-dof bands.
 #[test]
 fn proposed_bias_estimate_goes_with_its_covariance() {
     let s = cell(Grade::Navigation, PriorLevel::Tight, 120.0)
