@@ -67,12 +67,21 @@ fn heading_diff(a: f64, b: f64) -> f64 {
 fn check_keys(j: &Value, method: &str, n_positions: usize) {
     assert_eq!(j["method"], method);
     for k in ["roll", "pitch", "heading"] {
-        assert!(
+        // a heading that is not claimed has no σ either (taraz_align::report, issue 11)
+        let claimed = !j["attitude_deg"][k].is_null();
+        assert_eq!(
             j["attitude_sigma_deg"][k].is_f64(),
+            claimed,
             "attitude_sigma_deg.{k}"
         );
         assert!(j["attitude_deg"].get(k).is_some(), "attitude_deg.{k}");
     }
+    assert_eq!(
+        j["heading_unknown_reason"].is_string(),
+        j["attitude_deg"]["heading"].is_null(),
+        "heading_unknown_reason {}",
+        j["heading_unknown_reason"]
+    );
     for k in ["accel_bias_ug", "gyro_bias_deg_h"] {
         assert_eq!(j[k].as_array().map(Vec::len), Some(3), "{k}");
         let s = format!("{k}_sigma");

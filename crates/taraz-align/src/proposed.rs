@@ -120,28 +120,17 @@ pub(crate) fn heading_error_moments(mu: f64) -> (f64, f64) {
     (m_n / norm, m_e / norm)
 }
 
-/// Standard normal CDF Φ(x) = erfc(−x/√2)/2, erfc by Numerical Recipes' `erfcc`
-/// (Chebyshev fit, relative error < 1.2e-7).
+/// Standard normal CDF Φ(x) = (1 + erf(x/√2))/2, erf by Abramowitz & Stegun 7.1.26
+/// (|error| < 1.5e-7).
 fn normal_cdf(x: f64) -> f64 {
-    let z = (-x / std::f64::consts::SQRT_2).abs();
-    let t = 1.0 / (1.0 + 0.5 * z);
-    let r = t
-        * (-z * z - 1.265_512_23
-            + t * (1.000_023_68
-                + t * (0.374_091_96
-                    + t * (0.096_784_18
-                        + t * (-0.186_288_06
-                            + t * (0.278_868_07
-                                + t * (-1.135_203_98
-                                    + t * (1.488_515_87
-                                        + t * (-0.822_152_23 + t * 0.170_872_77)))))))))
-            .exp();
-    let erfc = if -x / std::f64::consts::SQRT_2 >= 0.0 {
-        r
-    } else {
-        2.0 - r
-    };
-    0.5 * erfc
+    let z = x.abs() / std::f64::consts::SQRT_2;
+    let t = 1.0 / (1.0 + 0.327_591_1 * z);
+    let poly = t
+        * (0.254_829_592
+            + t * (-0.284_496_736
+                + t * (1.421_413_741 + t * (-1.453_152_027 + t * 1.061_405_429))));
+    let erf = 1.0 - poly * (-z * z).exp();
+    0.5 * (1.0 + erf.copysign(x))
 }
 
 /// What the proposed aligner adds to the framework (see the module docs).
