@@ -94,6 +94,45 @@ impl BiasMeans {
     }
 }
 
+/// Second moments (E[(cos δψ − 1)²], E[sin² δψ]) of the coarse heading error at rest,
+/// δψ = the angle of (Ω cos L + b_N, b_E) with b_N, b_E ~ N(0, s²) (the nav-horizontal
+/// gyro error, bias prior and white noise of the mean): the projected normal density
+/// 2π p(θ) = e^{−μ²/2} + √(2π) μ cos θ e^{−μ² sin²θ/2} Φ(μ cos θ), μ = Ω cos L/s,
+/// integrated by the midpoint rule (periodic: 720 nodes converge fast). → (1.5, 0.5),
+/// the uniform heading's, as μ → 0; → (0, 0) as μ → ∞.
+pub(crate) fn heading_error_moments(mu: f64) -> (f64, f64) {
+    const N: usize = 720;
+    let (mut m_n, mut m_e, mut norm) = (0.0, 0.0, 0.0);
+    for k in 0..N {
+        let th = -std::f64::consts::PI + 2.0 * std::f64::consts::PI * (k as f64 + 0.5) / N as f64;
+        let (sn, cs) = th.sin_cos();
+        let a = mu * cs;
+        // p(θ) ∝ e^{−μ²/2} + √(2π) a e^{−μ² sin²θ/2} Φ(a)
+        let p = (-0.5 * mu * mu).exp()
+            + (2.0 * std::f64::consts::PI).sqrt()
+                * a
+                * (-0.5 * mu * mu * sn * sn).exp()
+                * normal_cdf(a);
+        norm += p;
+        m_n += p * (cs - 1.0).powi(2);
+        m_e += p * sn * sn;
+    }
+    (m_n / norm, m_e / norm)
+}
+
+/// Standard normal CDF Φ(x) = (1 + erf(x/√2))/2, erf by Abramowitz & Stegun 7.1.26
+/// (|error| < 1.5e-7).
+fn normal_cdf(x: f64) -> f64 {
+    let z = x.abs() / std::f64::consts::SQRT_2;
+    let t = 1.0 / (1.0 + 0.327_591_1 * z);
+    let poly = t
+        * (0.254_829_592
+            + t * (-0.284_496_736
+                + t * (1.421_413_741 + t * (-1.453_152_027 + t * 1.061_405_429))));
+    let erf = 1.0 - poly * (-z * z).exp();
+    0.5 * (1.0 + erf.copysign(x))
+}
+
 /// What the proposed aligner adds to the framework (see the module docs).
 #[derive(Debug, Clone)]
 pub struct ProposedModel {
@@ -235,7 +274,7 @@ impl ProposedModel {
     /// reference-error part J σ_ref² Jᵀ in the known mode, plus the prior variance of the
     /// nav components that are zero by construction in the unknown mode).
     fn bias_estimate(&self) -> (Vector6<f64>, Matrix6<f64>) {
-        let mean = self.step1.mean();
+        let mut mean = self.step1.mean();
         let mut cov = match self.cov_model {
             BiasCovModel::SampleCovariance => self.step1.cov_of_mean(),
             BiasCovModel::WhiteNoise => {
@@ -282,24 +321,42 @@ impl ProposedModel {
                         .prior_sigma
                         .map(|s| 1.0 / (s * s).max(f64::MIN_POSITIVE)),
                 );
+                let mut leak_var = [0.0; 2];
                 if self.heading_unobservable {
                     // The coarse heading puts the mean horizontal gyro output on north, so
                     // the nav-horizontal gyro-bias error is Ω cos L (cos δψ − 1, sin δψ):
-                    // second moments 1.5 and 0.5 (Ω cos L)² for a uniform δψ, below the
-                    // prior. They set what leaks into the vertical body axis through the
-                    // tilt (the prior there made its σ 2-20× too large).
+                    // second moments `heading_error_moments` (1.5 and 0.5 (Ω cos L)² for a
+                    // uniform δψ; a Gaussian δψ of the start's σ_ψ gave NEES 1.17 at σ_ψ 46°),
+                    // below the prior. They leak into the vertical body axis
+                    // through its tilt from the true level, which the coarse tilt estimates
+                    // with the error of the accelerometer-bias prior, σ_t per axis:
+                    // E|ĉ_h|² = |c_h|² + 2σ_t², so |ĉ_h|² − 2σ_t² (≥ 0) is used (that
+                    // tilt error's own leak, Ω cos L·σ_t, is in `step1_leak`; counting it
+                    // again through |ĉ_h|² made the vertical gyro-bias NEES 0.40 on
+                    // industrial MEMS at 7200 °/h).
                     let wh = self.site.w_ie_n[0].abs();
                     let mut lam = Matrix6::zeros();
                     for i in 0..6 {
                         lam[(i, i)] = info_prior[(i, i)];
                     }
-                    for (i, m) in [(3, 1.5), (4, 0.5)] {
+                    let s_g = (self.prior_sigma[3].powi(2)
+                        + self.arw.max().powi(2) / self.duration.max(1e-9))
+                    .sqrt();
+                    let (m_n, m_e) = heading_error_moments(wh / s_g.max(f64::MIN_POSITIVE));
+                    for (i, m) in [(3, m_n), (4, m_e)] {
                         let v = (m * wh * wh).min(self.prior_sigma[i] * self.prior_sigma[i]);
                         lam[(i, i)] = 1.0 / v.max(f64::MIN_POSITIVE);
+                        leak_var[i - 3] = v;
                     }
                     let rot = self.nav_rotation();
                     info_prior = rot.transpose() * lam * rot;
                 }
+                // What step 1 measures: the coarse attitude error ε = J b rotates gravity and
+                // the Earth rate into the nav bias samples, b̂ⁿ = R b + [[−[gⁿ×]]; [ωⁿ×]] J b
+                // (first order); the vertical gyro row picks up −Ω cos L·a_N/g, the
+                // unobservable north accelerometer bias (navigation loose, 600 s: that term
+                // is 0.6× the ARW/√T of the mean and made the vertical gyro-bias NEES 1.7).
+                let h = rot + self.step1_leak();
                 let fused = sub.try_inverse().and_then(|li| {
                     let mut ln = Matrix6::zeros();
                     for i in 0..k {
@@ -307,10 +364,23 @@ impl ProposedModel {
                             ln[(obs[i], obs[j])] = li[(i, j)];
                         }
                     }
-                    (info_prior + rot.transpose() * ln * rot).try_inverse()
+                    let p = (info_prior + h.transpose() * ln * h).try_inverse()?;
+                    Some((p, h.transpose() * ln * (rot * mean)))
                 });
                 cov = match fused {
-                    Some(c) => taraz_filter::symmetrize(&c),
+                    Some((c, info_z)) => {
+                        // the estimate that goes with this covariance is the posterior mean
+                        // (prior mean 0), not the raw step-1 mean: the raw mean's error is
+                        // larger by 1/(1 − r²) with r = σ/σ_prior, 4 % at the observability
+                        // threshold (navigation loose, 600 s: vertical gyro NEES 1.10 over
+                        // 800 runs at 100 Hz with the raw mean). Not with the heading
+                        // unknown: there the raw nav-horizontal gyro error is modelled by
+                        // its moments above, which describe the raw mean.
+                        if !self.heading_unobservable {
+                            mean = c * info_z;
+                        }
+                        taraz_filter::symmetrize(&c)
+                    }
                     // singular step-1 covariance: the prior alone is the posterior
                     None => Matrix6::from_diagonal(&self.prior_sigma.map(|s| s * s)),
                 };
@@ -320,6 +390,27 @@ impl ProposedModel {
                 d[(2, 2)] = self.vertical_accel_var;
                 cov += rot.transpose() * d * rot;
                 if self.heading_unobservable {
+                    // the leak through the true tilt (see above): remove the 2σ_t² part of
+                    // |ĉ_h|² from the vertical body axis (after the fusion: scaling the
+                    // nav-horizontal variances instead made the information matrix
+                    // ill-conditioned, 1e26 against 30, when the tilt error dominates)
+                    let up = (0..3)
+                        .max_by(|&a, &b| {
+                            self.c_step1[(2, a)]
+                                .abs()
+                                .total_cmp(&self.c_step1[(2, b)].abs())
+                        })
+                        .unwrap_or(2);
+                    let (cn, ce) = (self.c_step1[(0, up)], self.c_step1[(1, up)]);
+                    let h2 = cn * cn + ce * ce;
+                    let keep = if h2 > 0.0 {
+                        (1.0 - 2.0 * self.tilt_error_var() / h2).max(0.0)
+                    } else {
+                        0.0
+                    };
+                    let removed = (1.0 - keep) * (cn * cn * leak_var[0] + ce * ce * leak_var[1]);
+                    let k = 3 + up;
+                    cov[(k, k)] = (cov[(k, k)] - removed).max(0.0);
                     // which body axis is north is not known: the horizontal body gyro
                     // biases (those not mostly vertical) are reported at their prior
                     for i in 3..6 {
@@ -335,6 +426,27 @@ impl ProposedModel {
             }
         }
         (mean, cov)
+    }
+
+    /// Variance (rad², per horizontal axis) of the coarse tilt error: the horizontal
+    /// accelerometer-bias prior and the mean's white noise over g.
+    fn tilt_error_var(&self) -> f64 {
+        let g = self.site.g_n.norm();
+        let vrw = self.vrw.max();
+        (self.prior_sigma[0].powi(2) + vrw * vrw / self.duration.max(1e-9)) / (g * g)
+    }
+
+    /// Unknown mode: how the start's bias-driven attitude error ε = J b enters the step-1
+    /// nav means, `[[−[gⁿ×] J]; [[ω_ieⁿ×] J]]` (6×6 over the body biases): the accelerometer
+    /// samples see ε × gⁿ, the gyro samples ω_ieⁿ × ε.
+    fn step1_leak(&self) -> Matrix6<f64> {
+        let j = &self.bias_jacobian;
+        let mut l = Matrix6::zeros();
+        l.fixed_view_mut::<3, 6>(0, 0)
+            .copy_from(&(-skew(&self.site.g_n) * j));
+        l.fixed_view_mut::<3, 6>(3, 0)
+            .copy_from(&(skew(&self.site.w_ie_n) * j));
+        l
     }
 
     /// Unknown mode: attitude covariance due to the bias components the coarse attitude
@@ -435,5 +547,39 @@ impl FineModel<9, 6> for ProposedModel {
             state.nominal.inner.attitude.c_b_n(),
             block3(&state.error.cov(), 3),
         )
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    /// The projected-normal moments against a direct Monte Carlo of the angle of
+    /// (μ + x, y), x, y ~ N(0, 1), and their uniform (μ = 0) limit.
+    #[test]
+    fn heading_error_moments_match_the_angle_distribution() {
+        use rand::SeedableRng;
+        use rand_distr::{Distribution, StandardNormal};
+        let (a, b) = heading_error_moments(0.0);
+        assert!((a - 1.5).abs() < 1e-9 && (b - 0.5).abs() < 1e-9, "{a} {b}");
+        let mut rng = rand_chacha::ChaCha8Rng::seed_from_u64(5);
+        for mu in [0.5, 1.24, 3.0] {
+            let n = 200_000;
+            let (mut sn, mut se) = (0.0, 0.0);
+            for _ in 0..n {
+                let x: f64 = StandardNormal.sample(&mut rng);
+                let y: f64 = StandardNormal.sample(&mut rng);
+                let th = y.atan2(mu + x);
+                sn += (th.cos() - 1.0).powi(2);
+                se += th.sin().powi(2);
+            }
+            let (m_n, m_e) = heading_error_moments(mu);
+            // 200k samples: relative standard error of these means < 0.5 %; 2 % allowed
+            let (d_n, d_e) = (sn / n as f64 / m_n - 1.0, se / n as f64 / m_e - 1.0);
+            assert!(
+                d_n.abs() < 0.02 && d_e.abs() < 0.02,
+                "μ {mu}: {d_n:e} {d_e:e}"
+            );
+        }
     }
 }
