@@ -10,20 +10,13 @@ use tempfile::TempDir;
 mod common;
 use common::taraz;
 
+/// 400 s at 50 Hz, white noise only: ARW 0.05 °/√h, VRW 0.05 m/s/√h.
 fn simulate(dir: &Path) -> PathBuf {
-    let sc = dir.join("scenario.toml");
-    // 400 s at 50 Hz, white noise only: ARW 0.05 °/√h, VRW 0.05 m/s/√h
-    fs::write(&sc, common::scenario("allan-white", 400.0, 3, false)).unwrap();
-    let log = dir.join("log.csv");
-    taraz()
-        .arg("simulate")
-        .arg("--scenario")
-        .arg(&sc)
-        .arg("-o")
-        .arg(&log)
-        .assert()
-        .success();
-    log
+    common::simulate_toml(
+        dir,
+        &common::scenario("allan-white", 400.0, 3, false),
+        "log.csv",
+    )
 }
 
 fn yaml_value(text: &str, key: &str) -> f64 {

@@ -18,32 +18,15 @@ use std::fs;
 use std::path::{Path, PathBuf};
 use std::process::Output;
 
-use assert_cmd::Command;
 use tempfile::TempDir;
 
-fn taraz() -> Command {
-    Command::cargo_bin("taraz").unwrap()
-}
+mod common;
+use common::{taraz, SITE};
 
-const SCENARIO: &str = r#"
-name = "stream-test"
-duration_s = 120.0
-rate_hz = 50.0
-seed = 11
-[position]
-lat_deg = 34.35
-lon_deg = 58.68
-height_m = 1000.0
-[attitude]
-roll_deg = 1.0
-pitch_deg = -2.0
-yaw_deg = 30.0
-[errors]
-arw_deg_sqrt_h = 0.05
-vrw_m_s_sqrt_h = 0.05
-accel_bias_ug = [250.0, -200.0, -250.0]
-gyro_bias_deg_h = [2.0, 1.5, 2.5]
-"#;
+/// 120 s at 50 Hz with biases.
+fn scenario() -> String {
+    common::scenario("stream-test", 120.0, 11, true)
+}
 
 /// A sway burst of two whole periods (the attitude returns to where it was).
 fn burst(start: f64) -> String {
@@ -53,21 +36,9 @@ fn burst(start: f64) -> String {
     )
 }
 
-const SITE: [&str; 6] = ["--lat", "34.35", "--lon", "58.68", "--height", "1000"];
-
-/// Simulates `SCENARIO` + `extra` TOML into `dir/name`.
+/// Simulates the scenario + `extra` TOML into `dir/name`.
 fn simulate(dir: &Path, extra: &str, name: &str) -> PathBuf {
-    let sc = dir.join(format!("{name}.toml"));
-    fs::write(&sc, format!("{SCENARIO}{extra}")).unwrap();
-    let log = dir.join(name);
-    taraz()
-        .args(["simulate", "--scenario"])
-        .arg(&sc)
-        .arg("-o")
-        .arg(&log)
-        .assert()
-        .success();
-    log
+    common::simulate_toml(dir, &format!("{}{extra}", scenario()), name)
 }
 
 fn align(log: &Path, args: &[&str], in_memory: bool) -> Output {
@@ -312,7 +283,7 @@ fn stdin_with_one_window_keeps_only_the_window_and_gives_the_same_json() {
 fn kf_gins_increments_give_the_same_json() {
     let dir = TempDir::new().unwrap();
     let sc = dir.path().join("k.toml");
-    fs::write(&sc, format!("{SCENARIO}{}", burst(40.0))).unwrap();
+    fs::write(&sc, format!("{}{}", scenario(), burst(40.0))).unwrap();
     let log = dir.path().join("k.txt");
     taraz()
         .args(["simulate", "--format", "kfgins", "--scenario"])

@@ -28,17 +28,7 @@ fn simulate(dir: &Path, name: &str, duration_s: Option<f64>) -> PathBuf {
         })
         .collect::<Vec<_>>()
         .join("\n");
-    let sc = dir.join(name);
-    fs::write(&sc, text).unwrap();
-    let log = dir.join(format!("{name}.csv"));
-    taraz()
-        .args(["simulate", "--scenario"])
-        .arg(&sc)
-        .arg("-o")
-        .arg(&log)
-        .assert()
-        .success();
-    log
+    common::simulate_toml(dir, &text, &format!("{name}.csv"))
 }
 
 const IDLING_SITE: [&str; 6] = ["--lat", "48.1", "--lon", "11.6", "--height", "520"];

@@ -4,7 +4,7 @@
 
 use std::collections::BTreeMap;
 use std::fs;
-use std::path::Path;
+use std::path::{Path, PathBuf};
 
 /// The built binary.
 pub const TARAZ: &str = env!("CARGO_BIN_EXE_taraz");
@@ -44,6 +44,22 @@ vrw_m_s_sqrt_h = 0.05
         s.push_str("accel_bias_ug = [250.0, -200.0, -250.0]\ngyro_bias_deg_h = [2.0, 1.5, 2.5]\n");
     }
     s
+}
+
+/// Writes `toml` to `dir/NAME.toml` and simulates it into `dir/NAME` (no truth file);
+/// returns the log's path.
+pub fn simulate_toml(dir: &Path, toml: &str, name: &str) -> PathBuf {
+    let sc = dir.join(format!("{name}.toml"));
+    fs::write(&sc, toml).unwrap();
+    let log = dir.join(name);
+    taraz()
+        .args(["simulate", "--scenario"])
+        .arg(&sc)
+        .arg("-o")
+        .arg(&log)
+        .assert()
+        .success();
+    log
 }
 
 /// Every file below `dir` (recursively) with its bytes; directories as `name/`.
