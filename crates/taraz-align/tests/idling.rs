@@ -134,34 +134,7 @@ fn idling_vehicle_with_the_noise_the_data_show() {
         velocity: 0.01,
     };
     let r = align(log.samples.iter(), &cfg, Method::Inertial).unwrap();
-    let e = r.attitude.error_against(&truth);
-    let sig = r.attitude.sigma();
-    eprintln!(
-        "data noise: error {:.4}° {:.4}° {:.4}°, σ {:.4}° {:.4}° {:.4}°, NIS {:.2}",
-        e[0] / DEG,
-        e[1] / DEG,
-        e[2] / DEG,
-        sig[0] / DEG,
-        sig[1] / DEG,
-        sig[2] / DEG,
-        r.diagnostics.nis_mean
-    );
-    // one position: a horizontal accelerometer bias is a tilt, so the level σ cannot fall
-    // below b_a/g (0.5 % for the rounding of the prior's mapping)
-    let g = cfg.earth.gravity(cfg.position.lat, cfg.position.height);
-    let floor = cfg.priors.accel_bias / g;
-    assert!(
-        sig[0] > 0.995 * floor && sig[1] > 0.995 * floor,
-        "level σ {sig:?} below {floor:e}"
-    );
-    for i in 0..3 {
-        assert!(
-            e[i].abs() < 3.5 * sig[i],
-            "axis {i}: {} vs σ {}",
-            e[i],
-            sig[i]
-        );
-    }
+    level_at_floor_and_covering("data noise", &r, &cfg, &truth);
     let (nees, _) = r.attitude.nees(&truth, std::f64::consts::PI).unwrap();
     assert!(nees < 21.1, "attitude NEES {nees}");
 }
@@ -183,10 +156,22 @@ fn idling_vehicle_with_grade_priors() {
         velocity: 0.01,
     };
     let r = align(log.samples.iter(), &cfg, Method::Inertial).unwrap();
-    let e = r.attitude.error_against(&truth);
+    level_at_floor_and_covering("grade priors", &r, &cfg, &truth);
+}
+
+/// One position: a horizontal accelerometer bias is a tilt, so the level σ cannot fall
+/// below b_a/g (0.5 % for the rounding of the prior's mapping); every attitude error
+/// within 3.5 of its σ.
+fn level_at_floor_and_covering(
+    what: &str,
+    r: &taraz_align::AlignResult,
+    cfg: &AlignConfig,
+    truth: &Attitude,
+) {
+    let e = r.attitude.error_against(truth);
     let sig = r.attitude.sigma();
     eprintln!(
-        "grade priors: error {:.4}° {:.4}° {:.4}°, σ {:.4}° {:.4}° {:.4}°, NIS {:.2}",
+        "{what}: error {:.4}° {:.4}° {:.4}°, σ {:.4}° {:.4}° {:.4}°, NIS {:.2}",
         e[0] / DEG,
         e[1] / DEG,
         e[2] / DEG,
@@ -199,12 +184,12 @@ fn idling_vehicle_with_grade_priors() {
     let floor = cfg.priors.accel_bias / g;
     assert!(
         sig[0] > 0.995 * floor && sig[1] > 0.995 * floor,
-        "level σ {sig:?} below {floor:e}"
+        "{what}: level σ {sig:?} below {floor:e}"
     );
     for i in 0..3 {
         assert!(
             e[i].abs() < 3.5 * sig[i],
-            "axis {i}: {} vs σ {}",
+            "{what}: axis {i}: {} vs σ {}",
             e[i],
             sig[i]
         );
