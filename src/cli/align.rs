@@ -7,18 +7,20 @@
 //! `taraz_align::align_methods`, judges each with `taraz_align::report::MethodReport` and
 //! prints / writes JSON / plots through [`super::align_output`].
 
+use std::borrow::Cow;
 use std::path::{Path, PathBuf};
 
 use clap::Args;
 use taraz_align::config::Mode;
 use taraz_align::policy::{
-    choose_span, config_for_log, estimate_grade, methods_for, priors_for, require_static,
+    choose_span, config_for_log_detected, estimate_grade, methods_for, priors_for, require_static,
     windows_group, LogOptions, NoiseSource, SpanOptions,
 };
 use taraz_align::report::MethodReport;
 use taraz_align::sanity::{check_log, SanityContext};
 use taraz_align::{align_methods, AlignError, Method};
 use taraz_earth::Geodetic;
+use taraz_imu::detect::StaticReport;
 use taraz_imu::units::{DEG, DEG_PER_H, DEG_PER_SQRT_H, MICRO_G, MPS_PER_SQRT_H};
 use taraz_imu::{Grade, ImuLog, StaticChecks};
 use taraz_sins::Attitude;
@@ -148,9 +150,13 @@ fn parse_triple(text: &str, what: &str) -> Result<[f64; 3], CliError> {
 }
 
 /// The span(s) of the log chosen for the static methods.
-pub struct Selection {
-    /// The samples to align (several spans joined, re-stamped at the nominal interval).
-    pub log: ImuLog,
+pub struct Selection<'a> {
+    /// The samples to align (several spans joined, re-stamped at the nominal interval);
+    /// the whole log borrowed, not copied, when it is used whole.
+    pub log: Cow<'a, ImuLog>,
+    /// The static detector's report on [`Self::log`] (default options) when the
+    /// selection ran it on exactly these samples, for the priors (not run twice).
+    pub report: Option<StaticReport>,
     /// How the span was chosen.
     pub how: &'static str,
     /// The spans used, (start, stop) s in the log's time.
@@ -160,11 +166,13 @@ pub struct Selection {
 }
 
 /// The span of the log to align and how it was chosen.
-fn select_span(log: &ImuLog, args: &AlignArgs) -> Result<Selection, CliError> {
-    let sub = |first: usize, end: usize| ImuLog {
-        samples: log.samples[first..end].to_vec(),
-        dt: log.dt,
-        meta: log.meta.clone(),
+fn select_span<'a>(log: &'a ImuLog, args: &AlignArgs) -> Result<Selection<'a>, CliError> {
+    let sub = |first: usize, end: usize| {
+        Cow::Owned(ImuLog {
+            samples: log.samples[first..end].to_vec(),
+            dt: log.dt,
+            meta: log.meta.clone(),
+        })
     };
     let span = |first: usize, end: usize| (log.samples[first].t, log.samples[end - 1].t + log.dt);
     if !args.window.is_empty() {
@@ -187,6 +195,7 @@ fn select_span(log: &ImuLog, args: &AlignArgs) -> Result<Selection, CliError> {
             let (first, end) = ranges[0];
             return Ok(Selection {
                 log: sub(first, end),
+                report: None,
                 how: "--window",
                 used: vec![span(first, end)],
                 quiet: Vec::new(),
@@ -195,7 +204,8 @@ fn select_span(log: &ImuLog, args: &AlignArgs) -> Result<Selection, CliError> {
         let group =
             windows_group(log, &ranges).map_err(|e| CliError::usage(format!("--window: {e}")))?;
         return Ok(Selection {
-            log: group.joined_log(log),
+            log: Cow::Owned(group.joined_log(log)),
+            report: None,
             how: "several --window (joined)",
             used: group.spans.iter().map(|s| (s.start, s.stop)).collect(),
             quiet: Vec::new(),
@@ -217,20 +227,22 @@ fn select_span(log: &ImuLog, args: &AlignArgs) -> Result<Selection, CliError> {
         let best = &choice.groups[0];
         let how = auto_how(&choice);
         return Ok(Selection {
-            log: best.joined_log(log),
+            log: Cow::Owned(best.joined_log(log)),
+            report: None,
             how,
             used: best.spans.iter().map(|s| (s.start, s.stop)).collect(),
             quiet,
         });
     }
-    require_static(log).map_err(|e| match e {
+    let report = require_static(log).map_err(|e| match e {
         AlignError::Moving { .. } => {
             CliError::usage(format!("{e}; use --auto-window or --window START:END"))
         }
         e => e.into(),
     })?;
     Ok(Selection {
-        log: log.clone(),
+        log: Cow::Borrowed(log),
+        report: Some(report),
         how: "whole log",
         used: vec![span(0, log.len())],
         quiet: Vec::new(),
@@ -400,7 +412,8 @@ fn prepare_in_memory(
     let sel = if moving {
         let n = full.len();
         Selection {
-            log: full.clone(),
+            log: Cow::Borrowed(&full),
+            report: None,
             how: "whole log (moving-base method)",
             used: vec![(full.samples[0].t, full.samples[n - 1].t + full.dt)],
             quiet: Vec::new(),
@@ -408,14 +421,14 @@ fn prepare_in_memory(
     } else {
         select_span(&full, args)?
     };
-    let (log, how) = (&sel.log, sel.how);
+    let (log, how): (&ImuLog, _) = (&sel.log, sel.how);
     let earth = taraz_earth::Earth::default();
     let grade = estimate_grade(
         log,
         earth.omega_ie,
         earth.gravity(position.lat, position.height),
     );
-    let setup = config_for_log(log, position, mode.clone(), opts)?;
+    let setup = config_for_log_detected(log, sel.report.as_ref(), position, mode.clone(), opts)?;
     let cfg = &setup.config;
     let results = align_methods(log.samples.iter(), cfg, &methods)?;
     let outcomes: Vec<Outcome> = methods

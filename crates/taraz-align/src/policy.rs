@@ -8,7 +8,7 @@
 
 use nalgebra::Vector3;
 use taraz_earth::Geodetic;
-use taraz_imu::allan::{allan_deviation, AllanOptions};
+use taraz_imu::allan::{allan_deviation_white, AllanOptions};
 use taraz_imu::detect::{
     detect_static, detect_static_summary, merge_quiet, motion_summary, vibration_summary,
     AttitudeChange, DetectorOptions, MergeOptions, QuietGroup, StaticReport,
@@ -98,7 +98,8 @@ pub fn white_density(x: &[f64], dt: f64) -> Result<(f64, bool), AlignError> {
 /// steady rate (the σ·√dt fallback then bounds quantisation and white noise together).
 fn white_reading(x: &[f64], dt: f64) -> Result<(f64, bool, Option<f64>), AlignError> {
     let opts = AllanOptions::default();
-    let curve = allan_deviation(x, dt, &opts).map_err(imu_err)?;
+    // only the points the white reading uses (bit-identical to the full curve's reading)
+    let curve = allan_deviation_white(x, dt, &opts).map_err(imu_err)?;
     if let Some(w) = curve.noise_fit(opts.slope_tolerance).white {
         return Ok((w, true, None));
     }
@@ -360,10 +361,41 @@ pub fn config_for_log(
     mode: Mode,
     opts: &LogOptions,
 ) -> Result<LogSetup, AlignError> {
+    config_for_log_detected(log, None, position, mode, opts)
+}
+
+/// [`config_for_log`] reusing `report`, the static detector's report on this same `log`
+/// with [`DetectorOptions::default`] (e.g. from [`require_static`]), instead of running
+/// the detector again; `None` runs it. A report that does not fit `log`
+/// ([`report_fits`]) is not used.
+pub fn config_for_log_detected(
+    log: &ImuLog,
+    report: Option<&StaticReport>,
+    position: Geodetic,
+    mode: Mode,
+    opts: &LogOptions,
+) -> Result<LogSetup, AlignError> {
     let seen = noise_from_data(log)?;
     setup_from(seen, log.dt, position, mode, opts, |cfg| {
-        raise_priors_to_data(cfg, log)
+        raise_priors_with_report(cfg, log, report)
     })
+}
+
+/// True when `report` can be the static detector's report on `log`: its windows start at
+/// sample 0 and end at the last sample, and its interval bounds are the log's time
+/// stamps. A cheap guard against a report of another span (it does not re-check the
+/// statistics).
+pub fn report_fits(report: &StaticReport, log: &ImuLog) -> bool {
+    let n = log.len();
+    let bounds = |q: &taraz_imu::detect::Interval| {
+        q.first < q.end
+            && q.end <= n
+            && log.samples[q.first].t == q.start
+            && log.samples[q.end - 1].t + log.dt == q.stop
+    };
+    report.windows.first().is_some_and(|w| w.first == 0)
+        && report.windows.last().is_some_and(|w| w.end == n)
+        && report.quiet.iter().chain(&report.disturbed).all(bounds)
 }
 
 /// [`config_for_log`] for a span known through its one-pass [`StreamSummary`]
@@ -465,6 +497,12 @@ fn setup_from(
 /// taken over each quiet span of the static detector (the largest), the whole log when it
 /// has none (sway: the oscillation averages out).
 pub fn raise_priors_to_data(cfg: &mut AlignConfig, log: &ImuLog) {
+    raise_priors_with_report(cfg, log, None)
+}
+
+/// [`raise_priors_to_data`] with the detector's report on `log` when the caller has it
+/// (used only when it [`report_fits`] the log; else the detector runs).
+fn raise_priors_with_report(cfg: &mut AlignConfig, log: &ImuLog, report: Option<&StaticReport>) {
     let omega = cfg.earth.omega_ie;
     let g = cfg.earth.gravity(cfg.position.lat, cfg.position.height);
     let floors = |s: &[taraz_imu::ImuSample]| {
@@ -476,7 +514,15 @@ pub fn raise_priors_to_data(cfg: &mut AlignConfig, log: &ImuLog) {
             / k;
         bias_floors(&w, &f, omega, g)
     };
-    let spans: Vec<(f64, f64)> = match detect_static(log, &DetectorOptions::default()) {
+    let fresh;
+    let report = match report.filter(|r| report_fits(r, log)) {
+        Some(r) => Ok(r),
+        None => {
+            fresh = detect_static(log, &DetectorOptions::default());
+            fresh.as_ref()
+        }
+    };
+    let spans: Vec<(f64, f64)> = match report {
         Ok(r) if !r.disturbed.is_empty() && !r.quiet.is_empty() => r
             .quiet
             .iter()

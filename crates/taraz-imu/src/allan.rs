@@ -175,6 +175,31 @@ fn second_difference_sumsq(theta: &[f64], m: usize, terms: usize) -> f64 {
 /// Errors: fewer than 5 samples (`TooLittleData`), a non-finite sample (`NonFinite`, naming
 /// the sample index), or a bad `dt`.
 pub fn allan_deviation(x: &[f64], dt: f64, opts: &AllanOptions) -> Result<AllanCurve, ImuError> {
+    allan_curve(x, dt, opts, false)
+}
+
+/// [`allan_deviation`] restricted to the points the white-noise reading uses: the
+/// reliable cluster sizes (m ≤ n/20) and the next one (the central slope of the last
+/// reliable point reads it). Each σ(τ) is computed as in the full curve, so
+/// [`NoiseFit::white`], [`NoiseFit::quantization`], [`NoiseFit::white_ci_fraction`] and
+/// [`AllanCurve::oscillation_cutoff`] are bit-identical to the full curve's; bias
+/// instability and random walk are not (they read the longer τ). Errors as
+/// [`allan_deviation`].
+pub fn allan_deviation_white(
+    x: &[f64],
+    dt: f64,
+    opts: &AllanOptions,
+) -> Result<AllanCurve, ImuError> {
+    allan_curve(x, dt, opts, true)
+}
+
+/// The curve of [`allan_deviation`], or of [`allan_deviation_white`] when `white_only`.
+fn allan_curve(
+    x: &[f64],
+    dt: f64,
+    opts: &AllanOptions,
+    white_only: bool,
+) -> Result<AllanCurve, ImuError> {
     if !(dt.is_finite() && dt > 0.0) {
         return Err(ImuError::param("dt", dt, "a finite interval > 0 s"));
     }
@@ -209,7 +234,12 @@ pub fn allan_deviation(x: &[f64], dt: f64, opts: &AllanOptions) -> Result<AllanC
         0.25
     };
     let m_max = (((n as f64) * frac) as usize).min((n - 1) / 2).max(1);
-    let ms = cluster_sizes(m_max, opts.points_per_decade);
+    let mut ms = cluster_sizes(m_max, opts.points_per_decade);
+    if white_only {
+        // the reliable points (m ≤ n/20, as `noise_fit`) and the first one past them
+        let reliable = ms.iter().take_while(|&&m| m * 20 <= n).count();
+        ms.truncate(reliable + 1);
+    }
     let mut tau = Vec::with_capacity(ms.len());
     let mut adev = Vec::with_capacity(ms.len());
     for &m in &ms {

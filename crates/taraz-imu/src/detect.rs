@@ -951,18 +951,21 @@ pub fn column_resolution(x: &[f64]) -> f64 {
     step_resolution(x.windows(2).map(|p| (p[1] - p[0]).abs()))
 }
 
-fn step_resolution(steps: impl Iterator<Item = f64>) -> f64 {
-    let steps: Vec<f64> = steps.collect();
-    let zeros = steps.iter().filter(|d| **d == 0.0).count();
-    let q = steps
-        .iter()
-        .copied()
-        .filter(|d| *d > 0.0)
-        .fold(f64::INFINITY, f64::min);
-    if !q.is_finite() || zeros * 20 < steps.len() {
+/// One pass for the count, the zero steps and the smallest nonzero step (no buffer),
+/// a second for the whole-multiple test only when the first passes (a quantised column).
+fn step_resolution(steps: impl Iterator<Item = f64> + Clone) -> f64 {
+    let (mut len, mut zeros, mut q) = (0usize, 0usize, f64::INFINITY);
+    for d in steps.clone() {
+        len += 1;
+        zeros += usize::from(d == 0.0);
+        if d > 0.0 {
+            q = q.min(d);
+        }
+    }
+    if !q.is_finite() || zeros * 20 < len {
         return 0.0;
     }
-    let whole = steps.iter().all(|d| {
+    let whole = steps.into_iter().all(|d| {
         let k = d / q;
         (k - k.round()).abs() <= 1e-6 * k.max(1.0)
     });
