@@ -940,9 +940,26 @@ pub fn merge_quiet(
 /// consecutive samples when every step is a whole multiple of it (relative 1e-6) and at
 /// least one step in 20 is zero (a quantised output repeats values); else 0 (continuous).
 pub fn resolution(log: &ImuLog, gyro: bool) -> Vector3<f64> {
+    let col = |s: &crate::sample::ImuSample| if gyro { s.gyro } else { s.accel };
+    // one pass over the samples for the three axes: zero steps and smallest nonzero step
+    let (mut zeros, mut q) = ([0usize; 3], [f64::INFINITY; 3]);
+    for p in log.samples.windows(2) {
+        let (a, b) = (col(&p[0]), col(&p[1]));
+        for i in 0..3 {
+            let d = (b[i] - a[i]).abs();
+            zeros[i] += usize::from(d == 0.0);
+            if d > 0.0 {
+                q[i] = q[i].min(d);
+            }
+        }
+    }
+    let len = log.samples.len().saturating_sub(1);
     Vector3::from_fn(|i, _| {
-        let v = |s: &crate::sample::ImuSample| if gyro { s.gyro[i] } else { s.accel[i] };
-        step_resolution(log.samples.windows(2).map(|p| (v(&p[1]) - v(&p[0])).abs()))
+        let steps = log
+            .samples
+            .windows(2)
+            .map(|p| (col(&p[1])[i] - col(&p[0])[i]).abs());
+        whole_steps(steps, len, zeros[i], q[i])
     })
 }
 
@@ -952,7 +969,7 @@ pub fn column_resolution(x: &[f64]) -> f64 {
 }
 
 /// One pass for the count, the zero steps and the smallest nonzero step (no buffer),
-/// a second for the whole-multiple test only when the first passes (a quantised column).
+/// then [`whole_steps`].
 fn step_resolution(steps: impl Iterator<Item = f64> + Clone) -> f64 {
     let (mut len, mut zeros, mut q) = (0usize, 0usize, f64::INFINITY);
     for d in steps.clone() {
@@ -962,6 +979,13 @@ fn step_resolution(steps: impl Iterator<Item = f64> + Clone) -> f64 {
             q = q.min(d);
         }
     }
+    whole_steps(steps, len, zeros, q)
+}
+
+/// The resolution rule on `len` steps with `zeros` zero steps and smallest nonzero step
+/// `q`: `q` when at least one step in 20 is zero and every step is a whole multiple of
+/// `q` (relative 1e-6; the second pass over `steps`, a quantised column only), else 0.
+fn whole_steps(steps: impl Iterator<Item = f64>, len: usize, zeros: usize, q: f64) -> f64 {
     if !q.is_finite() || zeros * 20 < len {
         return 0.0;
     }
