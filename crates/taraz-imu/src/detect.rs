@@ -940,9 +940,26 @@ pub fn merge_quiet(
 /// consecutive samples when every step is a whole multiple of it (relative 1e-6) and at
 /// least one step in 20 is zero (a quantised output repeats values); else 0 (continuous).
 pub fn resolution(log: &ImuLog, gyro: bool) -> Vector3<f64> {
+    let col = |s: &crate::sample::ImuSample| if gyro { s.gyro } else { s.accel };
+    // one pass over the samples for the three axes: zero steps and smallest nonzero step
+    let (mut zeros, mut q) = ([0usize; 3], [f64::INFINITY; 3]);
+    for p in log.samples.windows(2) {
+        let (a, b) = (col(&p[0]), col(&p[1]));
+        for i in 0..3 {
+            let d = (b[i] - a[i]).abs();
+            zeros[i] += usize::from(d == 0.0);
+            if d > 0.0 {
+                q[i] = q[i].min(d);
+            }
+        }
+    }
+    let len = log.samples.len().saturating_sub(1);
     Vector3::from_fn(|i, _| {
-        let v = |s: &crate::sample::ImuSample| if gyro { s.gyro[i] } else { s.accel[i] };
-        step_resolution(log.samples.windows(2).map(|p| (v(&p[1]) - v(&p[0])).abs()))
+        let steps = log
+            .samples
+            .windows(2)
+            .map(|p| (col(&p[1])[i] - col(&p[0])[i]).abs());
+        whole_steps(steps, len, zeros[i], q[i])
     })
 }
 
@@ -951,18 +968,28 @@ pub fn column_resolution(x: &[f64]) -> f64 {
     step_resolution(x.windows(2).map(|p| (p[1] - p[0]).abs()))
 }
 
-fn step_resolution(steps: impl Iterator<Item = f64>) -> f64 {
-    let steps: Vec<f64> = steps.collect();
-    let zeros = steps.iter().filter(|d| **d == 0.0).count();
-    let q = steps
-        .iter()
-        .copied()
-        .filter(|d| *d > 0.0)
-        .fold(f64::INFINITY, f64::min);
-    if !q.is_finite() || zeros * 20 < steps.len() {
+/// One pass for the count, the zero steps and the smallest nonzero step (no buffer),
+/// then [`whole_steps`].
+fn step_resolution(steps: impl Iterator<Item = f64> + Clone) -> f64 {
+    let (mut len, mut zeros, mut q) = (0usize, 0usize, f64::INFINITY);
+    for d in steps.clone() {
+        len += 1;
+        zeros += usize::from(d == 0.0);
+        if d > 0.0 {
+            q = q.min(d);
+        }
+    }
+    whole_steps(steps, len, zeros, q)
+}
+
+/// The resolution rule on `len` steps with `zeros` zero steps and smallest nonzero step
+/// `q`: `q` when at least one step in 20 is zero and every step is a whole multiple of
+/// `q` (relative 1e-6; the second pass over `steps`, a quantised column only), else 0.
+fn whole_steps(steps: impl Iterator<Item = f64>, len: usize, zeros: usize, q: f64) -> f64 {
+    if !q.is_finite() || zeros * 20 < len {
         return 0.0;
     }
-    let whole = steps.iter().all(|d| {
+    let whole = steps.into_iter().all(|d| {
         let k = d / q;
         (k - k.round()).abs() <= 1e-6 * k.max(1.0)
     });
