@@ -565,13 +565,19 @@ pub fn plot_data(ctx: &Context, rep: &MethodReport) -> Result<AlignPlot, CliErro
             sigma,
             truth: truth.map(|_| 0.0),
             center_is_error: truth.is_some(),
+            // the report's claim: an unclaimed heading gets no band and no printed end
+            not_claimed: rep.attitude_sigma()[i]
+                .is_none()
+                .then(|| rep.heading_unclaimed().map_or(String::new(), |r| r.to_string())),
         };
         // the band ends at the printed value and σ (the result's full covariance)
-        let end = match truth {
-            Some(tr) => wrap_deg(rep.euler[i] / DEG - tr.attitude_deg[i]) * 3600.0,
-            None => rep.euler[i] / DEG,
-        };
-        plot::end_at(&mut s, Some(end), rep.euler_sigma[i] / DEG * scale);
+        if let (Some(v), Some(sd)) = (rep.attitude()[i], rep.attitude_sigma()[i]) {
+            let end = match truth {
+                Some(tr) => wrap_deg(v / DEG - tr.attitude_deg[i]) * 3600.0,
+                None => v / DEG,
+            };
+            plot::end_at(&mut s, Some(end), sd / DEG * scale);
+        }
         panels.push(s);
     }
     for k in 0..6 {
@@ -597,6 +603,7 @@ pub fn plot_data(ctx: &Context, rep: &MethodReport) -> Result<AlignPlot, CliErro
             sigma: hist.iter().map(|h| h.bias_sigma[k] / scale).collect(),
             truth: tv,
             center_is_error: false,
+            not_claimed: None,
         };
         let (b, bs) = if k < 3 {
             (rep.accel_bias[k], rep.accel_bias_sigma[k])
@@ -675,6 +682,7 @@ mod plot_tests {
                 }),
             ] {
                 let arcsec = truth.is_some();
+                let true_att = truth.as_ref().map(|t| t.attitude_deg);
                 let ctx = Context {
                     args: &args,
                     source: "log.csv".into(),
@@ -714,8 +722,29 @@ mod plot_tests {
                 let h = rep.history.as_ref().unwrap();
                 assert_eq!(p.t[0], 100.0 + h[0].t);
                 let k = if arcsec { 3600.0 } else { 1.0 };
+                // the unknown mode over 30 s leaves the heading σ far above 10°: not
+                // claimed, so its panel must have no ±3σ band and no printed end value
+                let unknown = matches!(mode, taraz_scenario::ScenarioMode::UnknownAttitude);
+                assert_eq!(rep.attitude_sigma()[2].is_none(), unknown, "{method:?}");
                 for i in 0..3 {
                     let s = &p.panels[i];
+                    if rep.attitude_sigma()[i].is_none() {
+                        let (up, lo) = plot::band(s);
+                        assert!(up.is_empty() && lo.is_empty(), "{method:?} {i}: band drawn");
+                        // the legend's reason is the JSON's heading_unknown_reason
+                        let reason = rep.heading_unclaimed().map(|r| r.to_string());
+                        assert_eq!(s.not_claimed, reason, "{method:?} {i}");
+                        assert!(reason.is_some_and(|r| r.contains("heading σ")));
+                        // the trace ends at the filter's own last value, not a printed one
+                        let raw = h.last().unwrap().euler[i] / DEG;
+                        let raw = match true_att {
+                            Some(tr) => wrap_deg(raw - tr[i]) * 3600.0,
+                            None => raw,
+                        };
+                        assert_eq!(*s.center.last().unwrap(), raw, "{method:?} {i}");
+                        continue;
+                    }
+                    assert!(s.not_claimed.is_none(), "{method:?} {i}");
                     let printed = rep.euler_sigma[i] / DEG * k;
                     let (up, _) = plot::band(s);
                     let half = up.last().unwrap()

@@ -211,6 +211,7 @@ fn stage_residuals(
                 sigma: vec![0.0; n],
                 truth: None,
                 center_is_error: false,
+                not_claimed: None,
             },
             Series {
                 title: "|a| − g after".to_string(),
@@ -219,6 +220,7 @@ fn stage_residuals(
                 sigma: vec![0.0; n],
                 truth: None,
                 center_is_error: false,
+                not_claimed: None,
             },
         ],
     };

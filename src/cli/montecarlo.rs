@@ -120,7 +120,8 @@ fn stats_json(m: &MethodStats) -> Value {
         "attitude_nees_mean": m.attitude_nees_mean,
         "attitude_nees_dim": m.attitude_nees_dim,
         "attitude_nees_band": [m.attitude_nees_band.0, m.attitude_nees_band.1],
-        "attitude_sigma_deg": (m.attitude_sigma / DEG).as_slice(),
+        "attitude_sigma_deg": m.attitude_sigma.map(|x| x.map(|v| v / DEG)),
+        "heading_claimed_runs": m.heading_claimed,
     })
 }
 
@@ -171,9 +172,12 @@ fn print_stats(name: &str, m: &MethodStats, truth_a: &[f64; 3], truth_g: &[f64; 
         "  mean NEES {:.3} (dim {:.1}), 95 % band [{:.3}, {:.3}]",
         m.nees_mean, m.nees_dim, m.nees_band.0, m.nees_band.1
     );
-    let a = m.attitude_sigma / DEG;
+    // σ over the runs claiming the component; "—" when none does (heading not claimed)
+    let a = m
+        .attitude_sigma
+        .map(|x| x.map_or("—".to_string(), |v| format!("{:.3e}", v / DEG)));
     println!(
-        "  attitude: mean σ (N, E, D) [{:.3e}, {:.3e}, {:.3e}]°, mean NEES {:.3} (dim {:.1}), 95 % band [{:.3}, {:.3}]\n",
+        "  attitude: mean σ (N, E, D) [{}, {}, {}]°, mean NEES {:.3} (dim {:.1}), 95 % band [{:.3}, {:.3}]",
         a[0],
         a[1],
         a[2],
@@ -181,6 +185,12 @@ fn print_stats(name: &str, m: &MethodStats, truth_a: &[f64; 3], truth_g: &[f64; 
         m.attitude_nees_dim,
         m.attitude_nees_band.0,
         m.attitude_nees_band.1
+    );
+    println!(
+        "  heading claimed in {}/{} runs (σ ≤ {:.0}° and gyro-bias limit below the Earth rate, or attitude given)\n",
+        m.heading_claimed,
+        m.runs,
+        taraz_align::report::HEADING_SIGMA_LIMIT / DEG
     );
 }
 

@@ -48,6 +48,10 @@ pub struct Series {
     pub truth: Option<f64>,
     /// `center` is an error against the truth (band drawn around 0).
     pub center_is_error: bool,
+    /// Why the value is not claimed (the report's reason, e.g. an unobservable heading):
+    /// then no ±3σ band and no end at a printed value; the filter's raw trace is drawn
+    /// faded and the legend says "not claimed". `None` for a claimed value.
+    pub not_claimed: Option<String>,
 }
 
 /// Sets the last point of a panel to `center` (when given) and `sigma`: the value and σ
@@ -63,8 +67,12 @@ pub fn end_at(s: &mut Series, center: Option<f64>, sigma: f64) {
     }
 }
 
-/// The ±3σ band of a panel: (upper, lower), around the estimate, or around 0 for errors.
+/// The ±3σ band of a panel: (upper, lower), around the estimate, or around 0 for errors;
+/// empty when the value is not claimed ([`Series::not_claimed`]).
 pub fn band(s: &Series) -> (Vec<f64>, Vec<f64>) {
+    if s.not_claimed.is_some() {
+        return (Vec::new(), Vec::new());
+    }
     let n = s.center.len().min(s.sigma.len());
     let base = |i: usize| if s.center_is_error { 0.0 } else { s.center[i] };
     (
@@ -242,42 +250,52 @@ fn draw_series_panel<DB: DrawingBackend>(
     t: &[f64],
     s: &Series,
 ) -> Result<(), DrawErr> {
-    let n = t.len().min(s.center.len()).min(s.sigma.len());
     let (upper, lower) = band(s);
+    // no band when not claimed: the trace alone sets the length
+    let n = t.len().min(s.center.len());
+    let n = if s.not_claimed.is_some() { n } else { n.min(upper.len()) };
     // Scale the y axis to the estimate and the band after the first quarter (the early
     // band is the prior and would flatten everything else), plus the truth.
     let skip = n / 4;
     let mut ys: Vec<f64> = s.center[..n].to_vec();
-    ys.extend_from_slice(&upper[skip..]);
-    ys.extend_from_slice(&lower[skip..]);
+    ys.extend_from_slice(upper.get(skip..).unwrap_or(&[]));
+    ys.extend_from_slice(lower.get(skip..).unwrap_or(&[]));
     if let Some(tv) = s.truth {
         ys.push(tv);
     }
     let (y0, y1) = range_of(ys.iter());
     let (x0, x1) = range_of(t[..n].iter());
     let mut chart = time_chart(area, s, (x0, x1), (y0, y1))?;
-    let band: Vec<(f64, f64)> = (0..n)
-        .map(|i| (t[i], upper[i].min(y1).max(y0)))
-        .chain((0..n).rev().map(|i| (t[i], lower[i].min(y1).max(y0))))
-        .collect();
-    chart
-        .draw_series(std::iter::once(Polygon::new(band, BLUE.mix(0.15).filled())))
-        .map_err(de)?
-        .label("±3σ")
-        .legend(|(x, y)| Rectangle::new([(x, y - 5), (x + 18, y + 5)], BLUE.mix(0.15).filled()));
-    let label = if s.center_is_error {
-        "error"
+    if !upper.is_empty() {
+        let band: Vec<(f64, f64)> = (0..n)
+            .map(|i| (t[i], upper[i].min(y1).max(y0)))
+            .chain((0..n).rev().map(|i| (t[i], lower[i].min(y1).max(y0))))
+            .collect();
+        chart
+            .draw_series(std::iter::once(Polygon::new(band, BLUE.mix(0.15).filled())))
+            .map_err(de)?
+            .label("±3σ")
+            .legend(|(x, y)| {
+                Rectangle::new([(x, y - 5), (x + 18, y + 5)], BLUE.mix(0.15).filled())
+            });
+    }
+    let label = match (s.center_is_error, s.not_claimed.is_some()) {
+        (true, false) => "error",
+        (false, false) => "estimate",
+        (true, true) => "raw error (not claimed, no σ)",
+        (false, true) => "raw estimate (not claimed, no σ)",
+    };
+    // a value not claimed is drawn faded and thin: the filter's trace, not a result
+    let style = if s.not_claimed.is_some() {
+        BLUE.mix(0.35).stroke_width(1)
     } else {
-        "estimate"
+        BLUE.stroke_width(2)
     };
     chart
-        .draw_series(LineSeries::new(
-            (0..n).map(|i| (t[i], s.center[i])),
-            BLUE.stroke_width(2),
-        ))
+        .draw_series(LineSeries::new((0..n).map(|i| (t[i], s.center[i])), style))
         .map_err(de)?
         .label(label)
-        .legend(|(x, y)| PathElement::new(vec![(x, y), (x + 18, y)], BLUE.stroke_width(2)));
+        .legend(move |(x, y)| PathElement::new(vec![(x, y), (x + 18, y)], style));
     if let Some(tv) = s.truth {
         let lbl = if s.center_is_error {
             "zero error"
@@ -324,13 +342,22 @@ fn draw_methods_panel<DB: DrawingBackend>(
     };
     let mut ys = Vec::new();
     let mut xs = Vec::new();
+    // a method whose value is not claimed has no band (and its trace sets the length)
+    let len = |t: &[f64], s: &Series, up: &[f64]| {
+        let n = t.len().min(s.center.len());
+        if s.not_claimed.is_some() {
+            n
+        } else {
+            n.min(up.len())
+        }
+    };
     for (_, t, s) in items {
-        let n = t.len().min(s.center.len()).min(s.sigma.len());
         let (up, lo) = band(s);
+        let n = len(t, s, &up);
         let skip = n / 4;
         ys.extend_from_slice(&s.center[..n]);
-        ys.extend_from_slice(&up[skip..n]);
-        ys.extend_from_slice(&lo[skip..n]);
+        ys.extend_from_slice(up.get(skip..n).unwrap_or(&[]));
+        ys.extend_from_slice(lo.get(skip..n).unwrap_or(&[]));
         xs.extend_from_slice(&t[..n]);
         if let Some(tv) = s.truth {
             ys.push(tv);
@@ -341,23 +368,25 @@ fn draw_methods_panel<DB: DrawingBackend>(
     let mut chart = time_chart(area, first, (x0, x1), (y0, y1))?;
     for (k, (name, t, s)) in items.iter().enumerate() {
         let c = METHOD_COLORS[k % METHOD_COLORS.len()];
-        let n = t.len().min(s.center.len()).min(s.sigma.len());
         let (up, lo) = band(s);
-        let poly: Vec<(f64, f64)> = (0..n)
-            .map(|i| (t[i], up[i].min(y1).max(y0)))
-            .chain((0..n).rev().map(|i| (t[i], lo[i].min(y1).max(y0))))
-            .collect();
+        let n = len(t, s, &up);
+        let (style, label) = if s.not_claimed.is_some() {
+            (c.mix(0.35).stroke_width(1), format!("{name} (not claimed, no σ)"))
+        } else {
+            let poly: Vec<(f64, f64)> = (0..n)
+                .map(|i| (t[i], up[i].min(y1).max(y0)))
+                .chain((0..n).rev().map(|i| (t[i], lo[i].min(y1).max(y0))))
+                .collect();
+            chart
+                .draw_series(std::iter::once(Polygon::new(poly, c.mix(0.12).filled())))
+                .map_err(de)?;
+            (c.stroke_width(2), format!("{name} ±3σ"))
+        };
         chart
-            .draw_series(std::iter::once(Polygon::new(poly, c.mix(0.12).filled())))
-            .map_err(de)?;
-        chart
-            .draw_series(LineSeries::new(
-                (0..n).map(|i| (t[i], s.center[i])),
-                c.stroke_width(2),
-            ))
+            .draw_series(LineSeries::new((0..n).map(|i| (t[i], s.center[i])), style))
             .map_err(de)?
-            .label(format!("{name} ±3σ"))
-            .legend(move |(x, y)| PathElement::new(vec![(x, y), (x + 18, y)], c.stroke_width(2)));
+            .label(label)
+            .legend(move |(x, y)| PathElement::new(vec![(x, y), (x + 18, y)], style));
     }
     if let Some(tv) = first.truth {
         chart

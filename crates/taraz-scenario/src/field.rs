@@ -180,7 +180,17 @@ pub fn field_attitude_nees(
     claims: &Claims,
     truth: &taraz_sins::Attitude,
 ) -> Option<(f64, usize)> {
-    let a = &o.result.attitude;
+    claimed_attitude_nees(&o.result, claims, truth)
+}
+
+/// [`field_attitude_nees`] of a bare result: the one NEES over what the report claims,
+/// also behind [`MethodOutcome::attitude_nees`] (the `monte-carlo` command).
+pub fn claimed_attitude_nees(
+    r: &taraz_align::AlignResult,
+    claims: &Claims,
+    truth: &taraz_sins::Attitude,
+) -> Option<(f64, usize)> {
+    let a = &r.attitude;
     let e = tilt_heading_error(&a.c_b_n(), &truth.c_b_n());
     let c = claims.attitude;
     let idx: Vec<usize> = (0..3)
@@ -259,13 +269,15 @@ pub fn field_run_with_draw(s: &Scenario, seed: u64, draw: &Priors) -> Result<Fie
     cfg.mode = Mode::UnknownAttitude;
     let truth = s.truth();
     let results = taraz_align::align_methods(stream, &cfg, &FIELD_METHODS)?;
-    let claims = results
-        .iter()
-        .map(|r| r.as_ref().ok().map(|r| Claims::of(r, &cfg)))
-        .collect();
-    let outcomes = results
+    let outcomes: Vec<Result<MethodOutcome, AlignError>> = results
         .into_iter()
-        .map(|r| r.map(|r| MethodOutcome::new(r, &truth, &turn_on.accel_bias, &turn_on.gyro_bias)))
+        .map(|r| {
+            r.map(|r| MethodOutcome::new(r, &cfg, &truth, &turn_on.accel_bias, &turn_on.gyro_bias))
+        })
+        .collect();
+    let claims = outcomes
+        .iter()
+        .map(|o| o.as_ref().ok().map(|o| o.claims))
         .collect();
     Ok(FieldRun {
         accel_bias: turn_on.accel_bias,

@@ -206,8 +206,14 @@ impl Scenario {
         let (traditional, proposed) = taraz_align::align_both(self.stream(seed)?, cfg)?;
         let truth = self.truth();
         Ok(RunOutcome {
-            traditional: MethodOutcome::new(traditional, &truth, &self.accel_bias, &self.gyro_bias),
-            proposed: MethodOutcome::new(proposed, &truth, &self.accel_bias, &self.gyro_bias),
+            traditional: MethodOutcome::new(
+                traditional,
+                cfg,
+                &truth,
+                &self.accel_bias,
+                &self.gyro_bias,
+            ),
+            proposed: MethodOutcome::new(proposed, cfg, &truth, &self.accel_bias, &self.gyro_bias),
         })
     }
 }
@@ -221,19 +227,33 @@ pub struct MethodOutcome {
     pub euler_error: Vector3<f64>,
     /// NEES of the observable bias components and its dimension.
     pub nees: Option<(f64, usize)>,
-    /// NEES of the attitude error (components with σ < 90°) and its dimension.
+    /// What the method's report claims (`taraz_align::report::MethodReport`, the rule
+    /// every output follows: no heading above `HEADING_SIGMA_LIMIT` or with the gyro-bias
+    /// limit at the Earth rate).
+    pub claims: field::Claims,
+    /// NEES of the attitude error over the claimed components and its dimension
+    /// ([`field::claimed_attitude_nees`]: tilt with roll and pitch, heading only where
+    /// claimed).
     pub attitude_nees: Option<(f64, usize)>,
 }
 
 impl MethodOutcome {
-    fn new(result: AlignResult, truth: &Attitude, ba: &Vector3<f64>, bg: &Vector3<f64>) -> Self {
+    fn new(
+        result: AlignResult,
+        cfg: &AlignConfig,
+        truth: &Attitude,
+        ba: &Vector3<f64>,
+        bg: &Vector3<f64>,
+    ) -> Self {
         let euler_error = result.attitude.euler_error_against(truth);
         let nees = result.bias_nees(ba, bg);
-        let attitude_nees = result.attitude.nees(truth, std::f64::consts::FRAC_PI_2);
+        let claims = field::Claims::of(&result, cfg);
+        let attitude_nees = field::claimed_attitude_nees(&result, &claims, truth);
         Self {
             result,
             euler_error,
             nees,
+            claims,
             attitude_nees,
         }
     }
@@ -288,15 +308,20 @@ pub struct MethodStats {
     pub nees_band: (f64, f64),
     /// Fraction of runs flagging each bias component unobservable.
     pub unobservable_fraction: [f64; 6],
-    /// Mean attitude NEES over runs (components with σ < 90°, see
+    /// Mean attitude NEES over runs (the claimed components, see
     /// [`MethodOutcome::attitude_nees`]).
     pub attitude_nees_mean: f64,
     /// Mean attitude-NEES dimension.
     pub attitude_nees_dim: f64,
     /// 95 % band of the mean attitude NEES for this number of runs.
     pub attitude_nees_band: (f64, f64),
-    /// Mean reported 1σ of the attitude error ε [N, E, D], rad.
-    pub attitude_sigma: Vector3<f64>,
+    /// Mean reported 1σ of the attitude error ε [N, E, D], rad, over the runs that claim
+    /// the component (N, E with roll and pitch, D with the heading); `None` when none does.
+    pub attitude_sigma: [Option<f64>; 3],
+    /// Runs.
+    pub runs: usize,
+    /// Runs whose report claims the heading.
+    pub heading_claimed: usize,
 }
 
 /// Mean of per-run NEES values `(nees, dim)` and the 95 % two-sided band of that mean:
@@ -398,10 +423,23 @@ pub fn method_stats(outcomes: &[&MethodOutcome]) -> MethodStats {
     let (nees_mean, nees_dim, nees_band) = nees_summary(&nees);
     let att: Vec<(f64, usize)> = outcomes.iter().filter_map(|o| o.attitude_nees).collect();
     let (attitude_nees_mean, attitude_nees_dim, attitude_nees_band) = nees_summary(&att);
-    let attitude_sigma = outcomes
-        .iter()
-        .fold(Vector3::zeros(), |a, o| a + o.result.attitude.sigma())
-        / n;
+    let claimed = |i: usize, o: &&MethodOutcome| {
+        let c = o.claims.attitude;
+        if i < 2 {
+            c[0] && c[1]
+        } else {
+            c[2]
+        }
+    };
+    let attitude_sigma = std::array::from_fn(|i| {
+        let s: Vec<f64> = outcomes
+            .iter()
+            .filter(|o| claimed(i, o))
+            .map(|o| o.result.attitude.sigma()[i])
+            .collect();
+        (!s.is_empty()).then(|| s.iter().sum::<f64>() / s.len() as f64)
+    });
+    let heading_claimed = outcomes.iter().filter(|o| claimed(2, o)).count();
     MethodStats {
         accel_bias: stat3(&ba),
         gyro_bias: stat3(&bg),
@@ -415,6 +453,8 @@ pub fn method_stats(outcomes: &[&MethodOutcome]) -> MethodStats {
         attitude_nees_dim,
         attitude_nees_band,
         attitude_sigma,
+        runs: outcomes.len(),
+        heading_claimed,
     }
 }
 
@@ -481,11 +521,52 @@ mod tests {
         assert_eq!(att.len(), 3);
         let mean = att.iter().map(|x| x.0).sum::<f64>() / 3.0;
         assert!((st.attitude_nees_mean - mean).abs() < 1e-12 * mean.max(1.0));
-        let sig = p
-            .iter()
-            .fold(Vector3::zeros(), |a, o| a + o.result.attitude.sigma())
-            / 3.0;
-        assert!((st.attitude_sigma - sig).norm() < 1e-15);
+        for i in 0..2 {
+            let sig = p.iter().map(|o| o.result.attitude.sigma()[i]).sum::<f64>() / 3.0;
+            assert!((st.attitude_sigma[i].unwrap() - sig).abs() < 1e-15);
+        }
         assert!(st.attitude_nees_band.0 < st.attitude_nees_band.1);
+    }
+
+    /// The attitude NEES counts what the report claims (one rule with the field Monte
+    /// Carlo and the `align` output): unknown attitude over 20 s leaves the heading σ at
+    /// tens of degrees — above `HEADING_SIGMA_LIMIT` (10°) but below the old 90° cut — so
+    /// no run claims the heading and the NEES has the tilt's 2 dof; with the attitude
+    /// given, every run claims it (3 dof).
+    #[test]
+    fn attitude_nees_counts_only_the_claimed_heading() {
+        use taraz_align::report::{MethodReport, HEADING_SIGMA_LIMIT};
+        let mut s = Scenario::paper();
+        s.duration = 20.0;
+        for (mode, claimed) in [
+            (ScenarioMode::UnknownAttitude, false),
+            (s.mode, true),
+        ] {
+            s.mode = mode;
+            let outs: Vec<RunOutcome> = (1..4).map(|k| s.run(k).unwrap()).collect();
+            for o in outs.iter().flat_map(|o| [&o.traditional, &o.proposed]) {
+                let sd = o.result.attitude.sigma()[2];
+                if !claimed {
+                    // the case the old σ < 90° rule got wrong
+                    assert!(sd > HEADING_SIGMA_LIMIT && sd < std::f64::consts::FRAC_PI_2);
+                }
+                // the same verdict as the report the user reads
+                let rep = MethodReport::new(&o.result, &s.config(1));
+                assert_eq!(rep.attitude_sigma()[2].is_some(), claimed);
+                assert_eq!(o.claims.attitude, [true, true, claimed]);
+                assert_eq!(o.attitude_nees.unwrap().1, 2 + claimed as usize);
+            }
+            for m in ["traditional", "proposed"] {
+                let p: Vec<&MethodOutcome> = outs
+                    .iter()
+                    .map(|o| if m == "proposed" { &o.proposed } else { &o.traditional })
+                    .collect();
+                let st = method_stats(&p);
+                assert_eq!(st.runs, 3);
+                assert_eq!(st.heading_claimed, if claimed { 3 } else { 0 }, "{m}");
+                assert_eq!(st.attitude_nees_dim, 2.0 + claimed as u8 as f64, "{m}");
+                assert_eq!(st.attitude_sigma[2].is_some(), claimed, "{m}");
+            }
+        }
     }
 }
