@@ -31,7 +31,11 @@ fn mc(mode: &str, json: bool) -> String {
         c.arg("--json");
     }
     let out = c.output().unwrap();
-    assert!(out.status.success(), "{}", String::from_utf8_lossy(&out.stderr));
+    assert!(
+        out.status.success(),
+        "{}",
+        String::from_utf8_lossy(&out.stderr)
+    );
     String::from_utf8(out.stdout).unwrap()
 }
 
@@ -73,9 +77,16 @@ fn align_text_and_json_quote_the_same_heading_reason() {
     let dir = TempDir::new().unwrap();
     let site = Geodetic::from_degrees(34.35, 58.68, 1000.0);
     let att = Attitude::from_euler(1.0 * DEG, -2.0 * DEG, 30.0 * DEG);
-    let log = Scenario::new(site, att, 60.0, 50.0, ImuErrorSpec::white_noise(0.05, 0.05), 7)
-        .run()
-        .unwrap();
+    let log = Scenario::new(
+        site,
+        att,
+        60.0,
+        50.0,
+        ImuErrorSpec::white_noise(0.05, 0.05),
+        7,
+    )
+    .run()
+    .unwrap();
     let p = dir.path().join("log.csv");
     let mut buf = Vec::new();
     taraz_imu::io::write_csv(&mut buf, &log, DataForm::Rate).unwrap();
@@ -94,7 +105,9 @@ fn align_text_and_json_quote_the_same_heading_reason() {
     let text = run(false);
     for m in ["coarse", "traditional", "proposed"] {
         let r = &j["methods"][m];
-        let why = r["heading_unknown_reason"].as_str().unwrap_or_else(|| panic!("{m}: {r}"));
+        let why = r["heading_unknown_reason"]
+            .as_str()
+            .unwrap_or_else(|| panic!("{m}: {r}"));
         assert!(why.contains("heading σ"), "{m}: {why}");
         assert_eq!(why, r["observability"]["heading"]["reason"], "{m}");
         let block = text.split(&format!("[{m}]")).nth(1).unwrap();

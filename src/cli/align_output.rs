@@ -566,9 +566,10 @@ pub fn plot_data(ctx: &Context, rep: &MethodReport) -> Result<AlignPlot, CliErro
             truth: truth.map(|_| 0.0),
             center_is_error: truth.is_some(),
             // the report's claim: an unclaimed heading gets no band and no printed end
-            not_claimed: rep.attitude_sigma()[i]
-                .is_none()
-                .then(|| rep.heading_unclaimed().map_or(String::new(), |r| r.to_string())),
+            not_claimed: rep.attitude_sigma()[i].is_none().then(|| {
+                rep.heading_unclaimed()
+                    .map_or(String::new(), |r| r.to_string())
+            }),
         };
         // the band ends at the printed value and σ (the result's full covariance)
         if let (Some(v), Some(sd)) = (rep.attitude()[i], rep.attitude_sigma()[i]) {

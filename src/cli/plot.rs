@@ -253,7 +253,11 @@ fn draw_series_panel<DB: DrawingBackend>(
     let (upper, lower) = band(s);
     // no band when not claimed: the trace alone sets the length
     let n = t.len().min(s.center.len());
-    let n = if s.not_claimed.is_some() { n } else { n.min(upper.len()) };
+    let n = if s.not_claimed.is_some() {
+        n
+    } else {
+        n.min(upper.len())
+    };
     // Scale the y axis to the estimate and the band after the first quarter (the early
     // band is the prior and would flatten everything else), plus the truth.
     let skip = n / 4;
@@ -371,7 +375,10 @@ fn draw_methods_panel<DB: DrawingBackend>(
         let (up, lo) = band(s);
         let n = len(t, s, &up);
         let (style, label) = if s.not_claimed.is_some() {
-            (c.mix(0.35).stroke_width(1), format!("{name} (not claimed, no σ)"))
+            (
+                c.mix(0.35).stroke_width(1),
+                format!("{name} (not claimed, no σ)"),
+            )
         } else {
             let poly: Vec<(f64, f64)> = (0..n)
                 .map(|i| (t[i], up[i].min(y1).max(y0)))

@@ -538,10 +538,7 @@ mod tests {
         use taraz_align::report::{MethodReport, HEADING_SIGMA_LIMIT};
         let mut s = Scenario::paper();
         s.duration = 20.0;
-        for (mode, claimed) in [
-            (ScenarioMode::UnknownAttitude, false),
-            (s.mode, true),
-        ] {
+        for (mode, claimed) in [(ScenarioMode::UnknownAttitude, false), (s.mode, true)] {
             s.mode = mode;
             let outs: Vec<RunOutcome> = (1..4).map(|k| s.run(k).unwrap()).collect();
             for o in outs.iter().flat_map(|o| [&o.traditional, &o.proposed]) {
@@ -559,7 +556,13 @@ mod tests {
             for m in ["traditional", "proposed"] {
                 let p: Vec<&MethodOutcome> = outs
                     .iter()
-                    .map(|o| if m == "proposed" { &o.proposed } else { &o.traditional })
+                    .map(|o| {
+                        if m == "proposed" {
+                            &o.proposed
+                        } else {
+                            &o.traditional
+                        }
+                    })
                     .collect();
                 let st = method_stats(&p);
                 assert_eq!(st.runs, 3);
