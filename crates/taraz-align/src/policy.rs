@@ -10,8 +10,9 @@ use nalgebra::Vector3;
 use taraz_earth::Geodetic;
 use taraz_imu::allan::{allan_deviation_white, AllanOptions};
 use taraz_imu::detect::{
-    detect_static, detect_static_summary, merge_quiet, motion_summary, vibration_summary,
-    AttitudeChange, DetectorOptions, MergeOptions, QuietGroup, StaticReport,
+    attitude_change_of, detect_static, detect_static_summary, merge_quiet, motion_summary,
+    vibration_summary, AttitudeChange, ChangeSide, DetectorOptions, MergeOptions, QuietGroup,
+    StaticReport,
 };
 use taraz_imu::streaming::{BlockStats, StreamSummary};
 use taraz_imu::{Grade, ImuErrorSpec, ImuLog, SensorErrors};
@@ -1203,36 +1204,25 @@ pub fn attitude_change_summary(
             "margin must be a factor >= 1 (got {margin})"
         )));
     }
-    let (na, nb) = (a.stats.n as f64, b.stats.n as f64);
     // per-axis first-difference variance, Σ|Δx|² / (6 (n − 1))
-    let diff = |s: &BlockStats| {
+    let side = |s: &BlockStats| {
         let k = (s.n.max(2) - 1) as f64;
-        (s.diff2_gyro / (6.0 * k), s.diff2_accel / (6.0 * k))
+        ChangeSide {
+            n: s.n as f64,
+            diff_var: (s.diff2_gyro / (6.0 * k), s.diff2_accel / (6.0 * k)),
+            mean_accel: s.mean_accel,
+        }
     };
-    let ((ga, aa), (gb, ab)) = (diff(&a.stats), diff(&b.stats));
-    let (var_g, var_a) = (
-        (ga * na + gb * nb) / (na + nb),
-        (aa * na + ab * nb) / (na + nb),
-    );
-    let (fa, fb) = (a.stats.mean_accel, b.stats.mean_accel);
-    let tilt = fa.angle(&fb);
-    let g = 0.5 * (fa.norm() + fb.norm());
-    let tilt_sigma = (var_a * (1.0 / na + 1.0 / nb)).sqrt() / g.max(f64::MIN_POSITIVE);
-    let chi = |nu: f64| {
-        taraz_filter::chi2_quantile(1.0 - false_alarm, nu)
-            .map(f64::sqrt)
-            .map_err(|e| AlignError::Config(format!("false_alarm {false_alarm}: {e}")))
-    };
-    let (k2, k3) = (chi(2.0)?, chi(3.0)?);
-    let dt = gap.dt;
-    let m = (gap.end - gap.first) as f64;
-    let rot_sigma = (var_g * dt * dt * m + var_g / (na + nb) * (m * dt).powi(2)).sqrt();
-    Ok(AttitudeChange {
-        tilt,
-        tilt_threshold: k2 * margin * tilt_sigma,
-        rotation: gap.angle(),
-        rotation_threshold: k3 * margin * rot_sigma,
-    })
+    attitude_change_of(
+        &side(&a.stats),
+        &side(&b.stats),
+        gap.angle(),
+        (gap.end - gap.first) as f64,
+        gap.dt,
+        false_alarm,
+        margin,
+    )
+    .map_err(|e| AlignError::Config(format!("false_alarm {false_alarm}: {e}")))
 }
 
 /// The first stage of [`choose_span`] on a one-pass [`StreamSummary`] (interval `dt`,

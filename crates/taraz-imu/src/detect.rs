@@ -844,21 +844,6 @@ pub fn attitude_change(
         return Err(ImuError::param("margin", margin, "a factor >= 1"));
     }
     let (na, nb) = ((a.end - a.first) as f64, (b.end - b.first) as f64);
-    let (ga, aa) = diff_noise(log, a.first, a.end);
-    let (gb, ab) = diff_noise(log, b.first, b.end);
-    let (var_g, var_a) = (
-        (ga * na + gb * nb) / (na + nb),
-        (aa * na + ab * nb) / (na + nb),
-    );
-    let (fa, fb) = (
-        mean_range(log, a.first, a.end, false),
-        mean_range(log, b.first, b.end, false),
-    );
-    let tilt = fa.angle(&fb);
-    let g = 0.5 * (fa.norm() + fb.norm());
-    let tilt_sigma = (var_a * (1.0 / na + 1.0 / nb)).sqrt() / g.max(f64::MIN_POSITIVE);
-    let k2 = chi2_upper(2.0, false_alarm)?.sqrt();
-    let k3 = chi2_upper(3.0, false_alarm)?.sqrt();
     let w_ref = (mean_range(log, a.first, a.end, true) * na
         + mean_range(log, b.first, b.end, true) * nb)
         / (na + nb);
@@ -867,12 +852,63 @@ pub fn attitude_change(
     for s in &log.samples[a.end..b.first] {
         q *= nalgebra::UnitQuaternion::from_scaled_axis((s.gyro - w_ref) * dt);
     }
-    let m = (b.first - a.end) as f64;
+    let side = |i: &Interval| ChangeSide {
+        n: (i.end - i.first) as f64,
+        diff_var: diff_noise(log, i.first, i.end),
+        mean_accel: mean_range(log, i.first, i.end, false),
+    };
+    attitude_change_of(
+        &side(a),
+        &side(b),
+        q.angle(),
+        (b.first - a.end) as f64,
+        dt,
+        false_alarm,
+        margin,
+    )
+}
+
+/// One quiet span's part in [`attitude_change_of`].
+#[derive(Debug, Clone, Copy)]
+pub struct ChangeSide {
+    /// Samples.
+    pub n: f64,
+    /// Per-axis first-difference white-noise variances (gyro (rad/s)², accelerometer
+    /// (m/s²)²), Σ|Δx|²/(6(n − 1)).
+    pub diff_var: (f64, f64),
+    /// Mean specific force, body axes, m/s².
+    pub mean_accel: Vector3<f64>,
+}
+
+/// The formulas of [`attitude_change`] from the two spans' statistics, the rotation
+/// angle over the gap (rad), the gap's sample count `m` and the interval `dt` (s): for a
+/// caller that holds statistics instead of samples (the streamed span choice).
+pub fn attitude_change_of(
+    a: &ChangeSide,
+    b: &ChangeSide,
+    rotation: f64,
+    m: f64,
+    dt: f64,
+    false_alarm: f64,
+    margin: f64,
+) -> Result<AttitudeChange, ImuError> {
+    let (na, nb) = (a.n, b.n);
+    let ((ga, aa), (gb, ab)) = (a.diff_var, b.diff_var);
+    let (var_g, var_a) = (
+        (ga * na + gb * nb) / (na + nb),
+        (aa * na + ab * nb) / (na + nb),
+    );
+    let (fa, fb) = (a.mean_accel, b.mean_accel);
+    let tilt = fa.angle(&fb);
+    let g = 0.5 * (fa.norm() + fb.norm());
+    let tilt_sigma = (var_a * (1.0 / na + 1.0 / nb)).sqrt() / g.max(f64::MIN_POSITIVE);
+    let k2 = chi2_upper(2.0, false_alarm)?.sqrt();
+    let k3 = chi2_upper(3.0, false_alarm)?.sqrt();
     let rot_sigma = (var_g * dt * dt * m + var_g / (na + nb) * (m * dt).powi(2)).sqrt();
     Ok(AttitudeChange {
         tilt,
         tilt_threshold: k2 * margin * tilt_sigma,
-        rotation: q.angle(),
+        rotation,
         rotation_threshold: k3 * margin * rot_sigma,
     })
 }
