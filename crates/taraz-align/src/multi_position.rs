@@ -538,9 +538,9 @@ pub(crate) fn position_result(
 /// the static positions and solves the model of the module docs with all of them.
 #[derive(Debug, Clone)]
 pub struct MultiPositionAligner {
-    cfg: AlignConfig,
-    checker: Checker,
-    samples: Vec<ImuSample>,
+    pub(crate) cfg: AlignConfig,
+    pub(crate) checker: Checker,
+    pub(crate) samples: Vec<ImuSample>,
 }
 
 impl MultiPositionAligner {

@@ -57,10 +57,9 @@
 use taraz_imu::ImuSample;
 
 use crate::aligner::{Aligner, Method};
-use crate::check::Checker;
 use crate::config::AlignConfig;
 use crate::error::AlignError;
-use crate::multi_position::{find_positions, position_result, solve_positions};
+use crate::multi_position::{position_result, solve_positions, MultiPositionAligner};
 pub use crate::multi_position::{Position, PositionSolution as TwoPositionSolution, EDGE_TRIM_S};
 use crate::result::AlignResult;
 
@@ -68,28 +67,24 @@ use crate::result::AlignResult;
 /// the static positions and solves the model of the module docs.
 #[derive(Debug, Clone)]
 pub struct TwoPositionAligner {
-    cfg: AlignConfig,
-    checker: Checker,
-    samples: Vec<ImuSample>,
+    /// The multi-position aligner's sample store and position finder; only the solve
+    /// (first and last position) differs.
+    inner: MultiPositionAligner,
 }
 
 impl TwoPositionAligner {
     /// Aligner for `cfg`. Known-attitude mode: the reference is taken as the attitude of
     /// the first position (the log must start at rest) and enters as a prior of σ `sigma`.
     pub fn new(cfg: &AlignConfig) -> Result<Self, AlignError> {
-        cfg.validate()?;
         Ok(Self {
-            cfg: cfg.clone(),
-            checker: Checker::default(),
-            samples: Vec::new(),
+            inner: MultiPositionAligner::new(cfg)?,
         })
     }
 
     /// The static positions of the samples pushed so far
     /// ([`crate::multi_position::find_positions`]).
     pub fn positions(&self) -> Result<Vec<Position>, AlignError> {
-        self.checker.require(self.cfg.min_duration)?;
-        find_positions(&self.cfg, &self.samples)
+        self.inner.positions()
     }
 
     /// Solves the model of the module docs over the samples pushed so far, with the first
@@ -101,7 +96,7 @@ impl TwoPositionAligner {
             positions.truncate(1);
             positions.push(last);
         }
-        solve_positions(&self.cfg, &self.samples, &positions)
+        solve_positions(&self.inner.cfg, &self.inner.samples, &positions)
     }
 }
 
@@ -111,19 +106,12 @@ impl Aligner for TwoPositionAligner {
     }
 
     fn push(&mut self, sample: &ImuSample) -> Result<(), AlignError> {
-        self.checker.check(sample)?;
-        self.samples.push(*sample);
-        Ok(())
+        self.inner.push(sample)
     }
 
     fn finish(&mut self) -> Result<AlignResult, AlignError> {
         let sol = self.solve()?;
-        position_result(
-            Method::TwoPosition,
-            &self.cfg,
-            &self.checker,
-            &self.samples,
-            &sol,
-        )
+        let m = &self.inner;
+        position_result(Method::TwoPosition, &m.cfg, &m.checker, &m.samples, &sol)
     }
 }

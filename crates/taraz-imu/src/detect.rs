@@ -281,24 +281,7 @@ pub fn detect_static(log: &ImuLog, opts: &DetectorOptions) -> Result<StaticRepor
     // Per-window means and variances (two-pass, numerically safe).
     let mut raw: Vec<RawWindow> = Vec::with_capacity(starts.len());
     for &s in &starts {
-        let w = &log.samples[s..s + n_w];
-        let k = n_w as f64;
-        let mg: Vector3<f64> = w.iter().map(|x| x.gyro).sum::<Vector3<f64>>() / k;
-        let ma: Vector3<f64> = w.iter().map(|x| x.accel).sum::<Vector3<f64>>() / k;
-        let vg = w.iter().map(|x| (x.gyro - mg).norm_squared()).sum::<f64>() / (k - 1.0);
-        let va = w.iter().map(|x| (x.accel - ma).norm_squared()).sum::<f64>() / (k - 1.0);
-        // white-noise variance from first differences, Var(x_{k+1} − x_k) = 2σ²: blind to
-        // smooth motion (sway, turns), which inflates the window variance instead
-        let dg = w
-            .windows(2)
-            .map(|p| (p[1].gyro - p[0].gyro).norm_squared())
-            .sum::<f64>()
-            / (2.0 * (k - 1.0));
-        let da = w
-            .windows(2)
-            .map(|p| (p[1].accel - p[0].accel).norm_squared())
-            .sum::<f64>()
-            / (2.0 * (k - 1.0));
+        let (mg, ma, vg, va, dg, da) = window_moments(&log.samples[s..s + n_w]);
         raw.push((s, mg, ma, vg, va, dg, da));
     }
     let res = (resolution(log, true), resolution(log, false));
@@ -1062,6 +1045,31 @@ pub const VIBRATION_CORRELATION: f64 = 0.5;
 /// (first index, mean ω, mean f, Σ var ω, Σ var f, Σ first-difference var ω, the same
 /// for f) of one window.
 type RawWindow = (usize, Vector3<f64>, Vector3<f64>, f64, f64, f64, f64);
+
+/// Two-pass moments of a window (at least 2 samples): mean gyro (rad/s) and specific
+/// force (m/s²), their variances (sum over the axes), and the white-noise variances from
+/// first differences, Var(x_{k+1} − x_k) = 2σ² — blind to smooth motion (sway, turns),
+/// which inflates the window variance instead.
+pub(crate) fn window_moments(
+    w: &[crate::ImuSample],
+) -> (Vector3<f64>, Vector3<f64>, f64, f64, f64, f64) {
+    let k = w.len() as f64;
+    let mg: Vector3<f64> = w.iter().map(|x| x.gyro).sum::<Vector3<f64>>() / k;
+    let ma: Vector3<f64> = w.iter().map(|x| x.accel).sum::<Vector3<f64>>() / k;
+    let vg = w.iter().map(|x| (x.gyro - mg).norm_squared()).sum::<f64>() / (k - 1.0);
+    let va = w.iter().map(|x| (x.accel - ma).norm_squared()).sum::<f64>() / (k - 1.0);
+    let dg = w
+        .windows(2)
+        .map(|p| (p[1].gyro - p[0].gyro).norm_squared())
+        .sum::<f64>()
+        / (2.0 * (k - 1.0));
+    let da = w
+        .windows(2)
+        .map(|p| (p[1].accel - p[0].accel).norm_squared())
+        .sum::<f64>()
+        / (2.0 * (k - 1.0));
+    (mg, ma, vg, va, dg, da)
+}
 
 /// Ratio of the median window variance to the median first-difference noise variance
 /// above which a log is taken to move throughout (see `detect_static`).

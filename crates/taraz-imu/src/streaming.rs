@@ -419,23 +419,9 @@ mod tests {
             .collect()
     }
 
-    /// Two-pass reference statistics of a slice.
+    /// Two-pass reference statistics of a slice (the in-memory detector's).
     fn reference(w: &[ImuSample]) -> [f64; 6] {
-        let k = w.len() as f64;
-        let mg = w.iter().map(|x| x.gyro).sum::<Vector3<f64>>() / k;
-        let ma = w.iter().map(|x| x.accel).sum::<Vector3<f64>>() / k;
-        let vg = w.iter().map(|x| (x.gyro - mg).norm_squared()).sum::<f64>() / (k - 1.0);
-        let va = w.iter().map(|x| (x.accel - ma).norm_squared()).sum::<f64>() / (k - 1.0);
-        let dg = w
-            .windows(2)
-            .map(|p| (p[1].gyro - p[0].gyro).norm_squared())
-            .sum::<f64>()
-            / (2.0 * (k - 1.0));
-        let da = w
-            .windows(2)
-            .map(|p| (p[1].accel - p[0].accel).norm_squared())
-            .sum::<f64>()
-            / (2.0 * (k - 1.0));
+        let (mg, ma, vg, va, dg, da) = crate::detect::window_moments(w);
         [mg.norm(), ma.norm(), vg, va, dg, da]
     }
 
